@@ -1,0 +1,302 @@
+"""Configuration space of a footprint on the grid: which cell centres the footprint can occupy.
+
+A pose is free when the footprint lies inside the boundary and touches no obstacle. For a
+translating footprint F, the poses where it touches an obstacle O form the Minkowski sum
+O + (-F) (the C-obstacle). dlmkit writes every C-obstacle as a union of convex polygons, simple
+polygons and discs, and rasterises them with OpenCV at sub-pixel precision:
+
+* disc footprint of radius r: O + D(r) = O plus a capsule around every edge; a circle grows by r;
+* convex footprint part P: for a convex O, the convex hull of all vertex sums; for a non-convex
+  O, O shifted by one vertex of -P plus the hull of every edge + (-P); for a circle, -P shifted
+  to the centre plus capsules of its edges.
+
+The boundary is treated like an obstacle made of its edges, plus the outside of the polygon. A
+polygon footprint is rasterised at K yaws; a cell is free when some yaw fits.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon
+
+from .grid import Grid
+from .maps import Footprint, Map, Obstacle
+
+__all__ = ["CSpace", "build_cspace", "yaws_for", "clearance", "free_geometry"]
+
+_SHIFT = 8  # sub-pixel bits for OpenCV drawing
+_SCALE = 1 << _SHIFT
+
+# A primitive is ("convex", (N, 2) array), ("poly", (N, 2) array) or ("circle", (x, y), r),
+# all in world coordinates.
+Primitive = tuple
+
+
+def yaws_for(footprint: Footprint, count: int = 16) -> np.ndarray:
+    """The K yaws at which a footprint is rasterised: one for a disc, else ``count`` evenly
+    spaced over the footprint's symmetry period.
+
+    Examples
+    --------
+    >>> from dlmkit.maps import Footprint
+    >>> yaws_for(Footprint.rect((2, 1)), 4).round(3).tolist()
+    [0.0, 0.785, 1.571, 2.356]
+    """
+    if footprint.is_disc:
+        return np.zeros(1)
+    if count < 1:
+        raise ValueError(f"orientations must be >= 1, got {count}")
+    return np.arange(count) * (footprint.symmetry / count)
+
+
+def _rotate(v: np.ndarray, yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return v @ np.array([[c, s], [-s, c]])
+
+
+def _capsules(verts: np.ndarray, r: float, closed: bool) -> list[Primitive]:
+    """Rectangles of half-width r along each edge and discs of radius r at each vertex."""
+    out: list[Primitive] = [("circle", tuple(p), r) for p in verts]
+    n = len(verts)
+    for a_i in range(n if closed else n - 1):
+        a, b = verts[a_i], verts[(a_i + 1) % n]
+        d = b - a
+        length = math.hypot(d[0], d[1])
+        if length == 0:
+            continue
+        nrm = np.array([-d[1], d[0]]) * (r / length)
+        out.append(("convex", np.array([a - nrm, b - nrm, b + nrm, a + nrm])))
+    return out
+
+
+def _hull(points: np.ndarray) -> np.ndarray:
+    return cv2.convexHull(points.astype(np.float32)).reshape(-1, 2).astype(float)
+
+
+def _minkowski(shape: tuple, footprint: Footprint, yaw: float) -> list[Primitive]:
+    """Primitives whose union is shape + (-footprint at yaw).
+
+    ``shape`` is ("circle", center, radius), ("polygon", vertices, convex) or
+    ("segment", vertices of shape (2, 2)).
+    """
+    kind = shape[0]
+    if footprint.is_disc:
+        r = footprint.radius
+        if kind == "circle":
+            return [("circle", shape[1], shape[2] + r)]
+        verts = shape[1]
+        prims = _capsules(verts, r, closed=kind == "polygon")
+        if kind == "polygon":
+            prims.append(("convex" if shape[2] else "poly", verts))
+        return prims
+    prims = []
+    for part in footprint.parts:
+        q = -_rotate(part, yaw)  # -P, still counter-clockwise
+        if kind == "circle":
+            moved = q + shape[1]
+            prims.append(("convex", moved))
+            prims.extend(_capsules(moved, shape[2], closed=True))
+        elif kind == "segment" or shape[2]:
+            sums = (shape[1][:, None, :] + q[None, :, :]).reshape(-1, 2)
+            prims.append(("convex", _hull(sums)))
+        else:
+            verts = shape[1]
+            prims.append(("poly", verts + q[0]))
+            for i in range(len(verts)):
+                edge = np.array([verts[i], verts[(i + 1) % len(verts)]])
+                prims.append(("convex", _hull((edge[:, None, :] + q[None, :, :]).reshape(-1, 2))))
+    return prims
+
+
+def _obstacle_shape(o: Obstacle) -> tuple:
+    if o.is_circle:
+        return ("circle", o.center, o.radius)
+    return ("polygon", o.vertices, o.convex)
+
+
+def _wall_shapes(boundary: np.ndarray) -> list[tuple]:
+    n = len(boundary)
+    return [("segment", np.array([boundary[i], boundary[(i + 1) % n]])) for i in range(n)]
+
+
+def _rasterise(mask: np.ndarray, prims: list[Primitive], grid: Grid,
+               offset: tuple[int, int] = (0, 0)) -> None:
+    """Set to 1 every cell of ``mask`` whose centre lies in one of the primitives.
+
+    ``offset`` = (row0, col0) of ``mask``'s top-left cell within ``grid``.
+    """
+    shift = np.array([offset[1], offset[0]], float)
+    px = 1.0 / grid.resolution
+    for p in prims:
+        if p[0] == "circle":
+            c = np.rint((grid.to_pixels(np.array([p[1]]))[0] - shift) * _SCALE).astype(int)
+            cv2.circle(mask, (int(c[0]), int(c[1])), int(round(p[2] * px * _SCALE)), 1,
+                       thickness=-1, lineType=cv2.LINE_8, shift=_SHIFT)
+        else:
+            pts = np.rint((grid.to_pixels(p[1]) - shift) * _SCALE).astype(np.int32)
+            if p[0] == "convex":
+                cv2.fillConvexPoly(mask, pts, 1, lineType=cv2.LINE_8, shift=_SHIFT)
+            else:
+                cv2.fillPoly(mask, [pts], 1, lineType=cv2.LINE_8, shift=_SHIFT)
+
+
+def clearance(blocked: np.ndarray, resolution: float) -> np.ndarray:
+    """Distance in metres from each cell centre to the nearest blocked cell (0 on blocked cells),
+    measured to the blocked cell's edge rather than its centre."""
+    free = (~blocked).astype(np.uint8)
+    d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return np.maximum(d - 0.5, 0.0) * resolution
+
+
+@dataclass(frozen=True, eq=False)
+class CSpace:
+    """Rasterised configuration space of one footprint.
+
+    Attributes
+    ----------
+    grid : Grid
+    footprint : Footprint
+    yaws : ndarray of shape (K,)
+    free_by_yaw : ndarray of shape (K, H, W), bool
+        The footprint at ``yaws[k]`` centred on the cell is inside the boundary and clear.
+    inside : ndarray of shape (H, W), bool
+        The cell centre lies inside the boundary polygon.
+    near_wall : ndarray of shape (H, W), bool
+        Some yaw fits, but none keeps the footprint ``wall_band`` metres or more from the
+        boundary: the wall band of the paper's WDLM.
+    wall_band : float
+    """
+
+    grid: Grid
+    footprint: Footprint
+    yaws: np.ndarray
+    free_by_yaw: np.ndarray
+    inside: np.ndarray
+    near_wall: np.ndarray
+    wall_band: float
+
+    @property
+    def free(self) -> np.ndarray:
+        """ndarray of shape (H, W), bool: some yaw fits."""
+        return self.free_by_yaw.any(axis=0)
+
+
+def _grown(prims: list[Primitive], d: float) -> list[Primitive]:
+    """Primitives of the union grown by distance d (a polygon gains capsules on its edges)."""
+    out: list[Primitive] = []
+    for p in prims:
+        if p[0] == "circle":
+            out.append(("circle", p[1], p[2] + d))
+        else:
+            out.append(p)
+            out.extend(_capsules(p[1], d, closed=True))
+    return out
+
+
+def build_cspace(m: Map, grid: Grid, footprint: Footprint, orientations: int = 16,
+                 wall_band: float = 0.05) -> CSpace:
+    """Rasterise the C-space of ``footprint`` on ``grid``.
+
+    Parameters
+    ----------
+    orientations : int
+        Number of yaws K for a polygon footprint (ignored for a disc).
+    wall_band : float
+        Thickness (m) of the band along the boundary marked in ``near_wall``.
+
+    Examples
+    --------
+    >>> from dlmkit.maps import map_from_dict
+    >>> m = map_from_dict({"resolution": 1.0, "boundary": {"rect": [0, 0, 4, 4]},
+    ...                    "goal": [2, 2], "object": {"radius": 0.6}})
+    >>> cs = build_cspace(m, Grid.covering(m.bounds, 1.0), m.object)
+    >>> cs.free.astype(int)
+    array([[0, 0, 0, 0],
+           [0, 1, 1, 0],
+           [0, 1, 1, 0],
+           [0, 0, 0, 0]])
+    """
+    yaws = yaws_for(footprint, orientations)
+    h, w = grid.shape
+    inside = np.zeros((h, w), np.uint8)
+    _rasterise(inside, [("poly", m.boundary)], grid)
+    inside = inside.astype(bool)
+    walls = _wall_shapes(m.boundary)
+    obstacles = [_obstacle_shape(o) for o in m.obstacles]
+    free_by_yaw = np.empty((len(yaws), h, w), bool)
+    away_from_wall = np.zeros((h, w), bool)
+    mask = np.empty((h, w), np.uint8)
+    band = np.empty((h, w), np.uint8)
+    for k, yaw in enumerate(yaws):
+        mask.fill(0)
+        band.fill(0)
+        for s in walls:
+            prims = _minkowski(s, footprint, yaw)
+            _rasterise(mask, prims, grid)
+            if wall_band > 0:
+                _rasterise(band, _grown(prims, wall_band), grid)
+        for s in obstacles:
+            _rasterise(mask, _minkowski(s, footprint, yaw), grid)
+        free_k = inside & (mask == 0)
+        free_by_yaw[k] = free_k
+        away_from_wall |= free_k & (band == 0)
+    free = free_by_yaw.any(axis=0)
+    return CSpace(grid, footprint, yaws, free_by_yaw, inside, free & ~away_from_wall,
+                  float(wall_band))
+
+
+def obstacle_clearance(m: Map, grid: Grid, footprint: Footprint, yaws: np.ndarray,
+                       obstacles: list[Obstacle], reach: float):
+    """Clearance of the footprint (best yaw) to a group of obstacles, in a window of the grid.
+
+    Returns
+    -------
+    (rows, cols, clearance) : (slice, slice, ndarray)
+        The window of the grid within ``reach`` metres of the C-obstacle, and the largest
+        distance (m) from the footprint to the group over the yaws, inside that window.
+    """
+    lo = np.min([o.bounds[:2] for o in obstacles], axis=0)
+    hi = np.max([o.bounds[2:] for o in obstacles], axis=0)
+    grow = footprint.radius + reach + 2 * grid.resolution
+    (r0, c0) = grid.cell_of(lo[0] - grow, hi[1] + grow)
+    (r1, c1) = grid.cell_of(hi[0] + grow, lo[1] - grow)
+    h, w = grid.shape
+    r0, c0 = max(r0, 0), max(c0, 0)
+    r1, c1 = min(r1 + 1, h), min(c1 + 1, w)
+    if r1 <= r0 or c1 <= c0:
+        return slice(0, 0), slice(0, 0), np.zeros((0, 0))
+    shapes = [_obstacle_shape(o) for o in obstacles]
+    best = np.zeros((r1 - r0, c1 - c0))
+    mask = np.empty_like(best, np.uint8)
+    for yaw in yaws:
+        mask.fill(0)
+        for s in shapes:
+            _rasterise(mask, _minkowski(s, footprint, yaw), grid, (r0, c0))
+        np.maximum(best, clearance(mask.astype(bool), grid.resolution), out=best)
+    return slice(r0, r1), slice(c0, c1), best
+
+
+def _shapely(p: Primitive):
+    if p[0] == "circle":
+        # circumscribed 64-gon, so that the polygonal C-obstacle contains the true one
+        return Point(p[1]).buffer(p[2] / math.cos(math.pi / 64), quad_segs=16)
+    return Polygon(p[1]).buffer(0) if p[0] == "poly" else Polygon(p[1])
+
+
+def free_geometry(m: Map, footprint: Footprint, yaws: np.ndarray):
+    """Free configuration space as one shapely geometry: the union over yaws of the boundary
+    minus the C-obstacles (circles are circumscribed 64-gons)."""
+    pieces = []
+    walls = _wall_shapes(m.boundary)
+    shapes = [_obstacle_shape(o) for o in m.obstacles]
+    boundary = Polygon(m.boundary)
+    for yaw in yaws:
+        prims = [p for s in walls + shapes for p in _minkowski(s, footprint, yaw)]
+        blocked = shapely.union_all([_shapely(p) for p in prims])
+        pieces.append(boundary.difference(blocked))
+    return shapely.union_all(pieces)

@@ -1,0 +1,585 @@
+"""Map model and readers: dlmkit's YAML polygon maps (version 1) and ROS map_server maps.
+
+A :class:`Map` is plain geometry in metres: a boundary polygon, obstacles (polygons and circles),
+a goal, the robot's disc and the footprint of the pushed object. Everything downstream (C-space,
+planners, DLM, sampler, simulator) reads only this model.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon
+
+from .errors import MapError
+
+__all__ = [
+    "Footprint",
+    "Obstacle",
+    "Map",
+    "load_map",
+    "map_from_dict",
+    "rect_vertices",
+    "occupancy_from_ros",
+]
+
+_CIRCLE_SEGMENTS = 64  # polygon sides used where a circle must become a polygon (shapely only)
+
+
+def rect_vertices(center: Sequence[float], size: Sequence[float], yaw: float = 0.0) -> np.ndarray:
+    """Corners of a rotated rectangle, counter-clockwise.
+
+    Examples
+    --------
+    >>> rect_vertices((0, 0), (2, 1)).tolist()
+    [[-1.0, -0.5], [1.0, -0.5], [1.0, 0.5], [-1.0, 0.5]]
+    """
+    hx, hy = 0.5 * float(size[0]), 0.5 * float(size[1])
+    local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    c, s = math.cos(yaw), math.sin(yaw)
+    return local @ np.array([[c, s], [-s, c]]) + np.asarray(center, float)
+
+
+def _ccw(vertices: np.ndarray) -> np.ndarray:
+    x, y = vertices[:, 0], vertices[:, 1]
+    area2 = np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)
+    return vertices if area2 > 0 else vertices[::-1].copy()
+
+
+def _is_convex(vertices: np.ndarray) -> bool:
+    d = np.roll(vertices, -1, axis=0) - vertices
+    cross = d[:, 0] * np.roll(d[:, 1], -1) - d[:, 1] * np.roll(d[:, 0], -1)
+    return bool(np.all(cross >= -1e-12))
+
+
+def _triangles(vertices: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Split a simple polygon into triangles (constrained Delaunay), each counter-clockwise."""
+    tris = shapely.constrained_delaunay_triangles(Polygon(vertices))
+    return tuple(_ccw(np.asarray(t.exterior.coords)[:3]) for t in tris.geoms)
+
+
+@dataclass(frozen=True, eq=False)
+class Footprint:
+    """Shape of a moving body in its own frame: a disc or a simple polygon (convex or not).
+
+    Parameters
+    ----------
+    kind : {"disc", "polygon"}
+    radius : float
+        Disc radius; for a polygon, the radius of its circumscribed circle about the origin.
+    vertices : ndarray of shape (N, 2)
+        Polygon corners, counter-clockwise, in the body frame (empty for a disc).
+    """
+
+    kind: str
+    radius: float
+    vertices: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+
+    @staticmethod
+    def disc(radius: float) -> Footprint:
+        return Footprint("disc", float(radius))
+
+    @staticmethod
+    def polygon(vertices: Sequence[Sequence[float]]) -> Footprint:
+        v = _ccw(np.asarray(vertices, float))
+        return Footprint("polygon", float(np.max(np.hypot(v[:, 0], v[:, 1]))), v)
+
+    @staticmethod
+    def rect(size: Sequence[float]) -> Footprint:
+        return Footprint.polygon(rect_vertices((0.0, 0.0), size))
+
+    @property
+    def is_disc(self) -> bool:
+        return self.kind == "disc"
+
+    @property
+    def convex(self) -> bool:
+        return self.is_disc or _is_convex(self.vertices)
+
+    @property
+    def parts(self) -> tuple[np.ndarray, ...]:
+        """Convex pieces of a polygon footprint (itself when convex)."""
+        return (self.vertices,) if self.convex else _triangles(self.vertices)
+
+    @property
+    def symmetry(self) -> float:
+        """Smallest yaw period: 0 for a disc, pi for a centrally symmetric polygon, else 2 pi."""
+        if self.is_disc:
+            return 0.0
+        v = self.vertices
+        flipped = {tuple(np.round(-p, 9)) for p in v}
+        return math.pi if flipped == {tuple(np.round(p, 9)) for p in v} else 2 * math.pi
+
+    @property
+    def inradius(self) -> float:
+        """Distance from the origin to the nearest edge (the disc radius for a disc)."""
+        if self.is_disc:
+            return self.radius
+        return float(Polygon(self.vertices).exterior.distance(Point(0.0, 0.0)))
+
+    def vertices_at(self, x: float, y: float, yaw: float) -> np.ndarray:
+        """Polygon corners in the world at pose (x, y, yaw)."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        return self.vertices @ np.array([[c, s], [-s, c]]) + (x, y)
+
+    def geometry(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0):
+        """Shapely geometry at a pose (a disc is a 64-gon)."""
+        if self.is_disc:
+            return Point(x, y).buffer(self.radius, quad_segs=_CIRCLE_SEGMENTS // 4)
+        return Polygon(self.vertices_at(x, y, yaw))
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacle:
+    """A static obstacle: a simple polygon (counter-clockwise) or a circle."""
+
+    kind: str
+    vertices: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    center: tuple[float, float] = (0.0, 0.0)
+    radius: float = 0.0
+
+    @staticmethod
+    def polygon(vertices: Sequence[Sequence[float]]) -> Obstacle:
+        return Obstacle("polygon", _ccw(np.asarray(vertices, float)))
+
+    @staticmethod
+    def circle(center: Sequence[float], radius: float) -> Obstacle:
+        return Obstacle("circle", center=(float(center[0]), float(center[1])), radius=float(radius))
+
+    @property
+    def is_circle(self) -> bool:
+        return self.kind == "circle"
+
+    @property
+    def convex(self) -> bool:
+        return self.is_circle or _is_convex(self.vertices)
+
+    @property
+    def parts(self) -> tuple[np.ndarray, ...]:
+        """Convex pieces of a polygon obstacle."""
+        return (self.vertices,) if self.convex else _triangles(self.vertices)
+
+    @property
+    def geometry(self):
+        if self.is_circle:
+            return Point(self.center).buffer(self.radius, quad_segs=_CIRCLE_SEGMENTS // 4)
+        return Polygon(self.vertices)
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        if self.is_circle:
+            (cx, cy), r = self.center, self.radius
+            return cx - r, cy - r, cx + r, cy + r
+        lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
+        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+
+@dataclass(frozen=True, eq=False)
+class Map:
+    """A 2D map for object transportation, in metres.
+
+    Attributes
+    ----------
+    name : str
+    resolution : float
+        Default grid cell size in metres.
+    boundary : ndarray of shape (N, 2)
+        The outer wall, a simple polygon, counter-clockwise.
+    obstacles : tuple of Obstacle
+    goal : tuple of float
+        Where the object's centre must be brought.
+    robot : Footprint
+        The pushing robot, a disc.
+    object : Footprint
+        The pushed object (the pallet).
+    robot_mass, object_mass : float
+        Masses in kg, used by the simulator.
+    source : str
+        The file the map was read from ("" when built in code).
+    """
+
+    name: str
+    resolution: float
+    boundary: np.ndarray
+    obstacles: tuple[Obstacle, ...]
+    goal: tuple[float, float]
+    robot: Footprint
+    object: Footprint
+    robot_mass: float = 1.8
+    object_mass: float = 0.1
+    source: str = ""
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        lo, hi = self.boundary.min(axis=0), self.boundary.max(axis=0)
+        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+    @property
+    def boundary_polygon(self) -> Polygon:
+        return Polygon(self.boundary)
+
+    def obstacle_union(self):
+        """Union of all obstacles as one shapely geometry."""
+        return shapely.union_all([o.geometry for o in self.obstacles])
+
+    def replace(self, **changes: Any) -> Map:
+        """A copy with some fields changed (e.g. ``resolution``)."""
+        return replace(self, **changes)
+
+
+# --------------------------------------------------------------------------- YAML version 1
+
+
+class _Reader:
+    """Reads typed fields out of nested YAML data and reports errors with their path."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, where: str, message: str) -> MapError:
+        return MapError(message, source=self.source, field=where)
+
+    def get(self, d: Mapping, key: str, where: str, default: Any = ...) -> Any:
+        if not isinstance(d, Mapping):
+            raise self.fail(where, f"expected a mapping, got {type(d).__name__}")
+        if key not in d:
+            if default is ...:
+                raise self.fail(f"{where}.{key}" if where else key, "missing; add this field")
+            return default
+        return d[key]
+
+    def number(self, value: Any, where: str, *, positive: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(where, f"expected a number, got {value!r}")
+        v = float(value)
+        if not math.isfinite(v):
+            raise self.fail(where, f"must be a finite number, got {value!r}")
+        if positive and v <= 0:
+            raise self.fail(where, f"must be positive, got {value!r}")
+        return v
+
+    def point(self, value: Any, where: str, n: int = 2) -> tuple[float, ...]:
+        if not isinstance(value, (list, tuple)) or len(value) != n:
+            raise self.fail(where, f"expected a list of {n} numbers, got {value!r}")
+        return tuple(self.number(v, f"{where}[{i}]") for i, v in enumerate(value))
+
+    def polygon(self, value: Any, where: str) -> np.ndarray:
+        if not isinstance(value, (list, tuple)) or len(value) < 3:
+            raise self.fail(where, "a polygon needs a list of at least 3 [x, y] points")
+        v = np.array([self.point(p, f"{where}[{i}]") for i, p in enumerate(value)])
+        poly = Polygon(v)
+        if not poly.is_valid or poly.area <= 0:
+            reason = shapely.is_valid_reason(poly)
+            raise self.fail(where, f"not a simple polygon ({reason}); list the corners in order "
+                            "so that no two edges cross")
+        return _ccw(v)
+
+    def rect(self, value: Any, where: str, *, centred: bool = False) -> np.ndarray:
+        if isinstance(value, (list, tuple)):  # [xmin, ymin, xmax, ymax]
+            x0, y0, x1, y1 = self.point(value, where, 4)
+            if x1 <= x0 or y1 <= y0:
+                raise self.fail(where, f"need xmin < xmax and ymin < ymax, got {list(value)}")
+            return rect_vertices(((x0 + x1) / 2, (y0 + y1) / 2), (x1 - x0, y1 - y0))
+        size = self.point(self.get(value, "size", where), f"{where}.size")
+        if min(size) <= 0:
+            raise self.fail(f"{where}.size", f"sizes must be positive, got {list(size)}")
+        center = (0.0, 0.0) if centred else self.point(self.get(value, "center", where),
+                                                       f"{where}.center")
+        angle = self.number(self.get(value, "angle_deg", where, 0.0), f"{where}.angle_deg")
+        return rect_vertices(center, size, math.radians(angle))
+
+    def shape(self, value: Any, where: str, *, allow: Sequence[str]) -> tuple[str, Any]:
+        if not isinstance(value, Mapping):
+            raise self.fail(where, f"expected one of {{{', '.join(allow)}: ...}}, got {value!r}")
+        kinds = [k for k in allow if k in value]
+        if len(kinds) != 1:
+            raise self.fail(where, f"give exactly one of {', '.join(allow)}; found "
+                            f"{sorted(map(str, value)) or 'none'}")
+        return kinds[0], value[kinds[0]]
+
+
+def _footprint(r: _Reader, value: Any, where: str) -> Footprint:
+    kind, spec = r.shape(value, where, allow=("rect", "circle", "polygon", "radius"))
+    if kind == "radius":
+        return Footprint.disc(r.number(spec, f"{where}.radius", positive=True))
+    if kind == "circle":
+        return Footprint.disc(r.number(r.get(spec, "radius", f"{where}.circle"),
+                                       f"{where}.circle.radius", positive=True))
+    verts = (r.rect(spec, f"{where}.rect", centred=True) if kind == "rect"
+             else r.polygon(spec, f"{where}.polygon"))
+    fp = Footprint.polygon(verts)
+    if not Polygon(fp.vertices).covers(Point(0.0, 0.0)):
+        raise r.fail(where, "the footprint must contain its own origin (0, 0); shift its corners")
+    return fp
+
+
+def _obstacle(r: _Reader, value: Any, where: str) -> Obstacle:
+    kind, spec = r.shape(value, where, allow=("rect", "circle", "polygon"))
+    if kind == "circle":
+        c = r.point(r.get(spec, "center", f"{where}.circle"), f"{where}.circle.center")
+        rad = r.number(r.get(spec, "radius", f"{where}.circle"), f"{where}.circle.radius",
+                       positive=True)
+        return Obstacle.circle(c, rad)
+    if kind == "rect":
+        return Obstacle.polygon(r.rect(spec, f"{where}.rect"))
+    return Obstacle.polygon(r.polygon(spec, f"{where}.polygon"))
+
+
+def _place_goal(r: _Reader, m: Map) -> None:
+    gx, gy = m.goal
+    if not m.boundary_polygon.contains(Point(gx, gy)):
+        raise r.fail("goal", f"{list(m.goal)} lies outside the boundary {list(m.bounds)}; "
+                     "move the goal inside")
+    for i, o in enumerate(m.obstacles):
+        if o.geometry.covers(Point(gx, gy)):
+            raise r.fail("goal", f"{list(m.goal)} lies inside obstacle {i}; move the goal "
+                         "into free space")
+
+
+def _body(r: _Reader, d: Mapping, key: str, default: Footprint, default_mass: float
+          ) -> tuple[Footprint, float]:
+    spec = r.get(d, key, "", None)
+    if spec is None:
+        return default, default_mass
+    mass = r.number(r.get(spec, "mass", key, default_mass), f"{key}.mass", positive=True)
+    shape = {k: v for k, v in spec.items() if k != "mass"} if isinstance(spec, Mapping) else spec
+    return _footprint(r, shape, key), mass
+
+
+def map_from_dict(data: Mapping, *, source: str = "") -> Map:
+    """Build a :class:`Map` from parsed YAML data of format version 1.
+
+    Examples
+    --------
+    >>> m = map_from_dict({"resolution": 0.1, "boundary": {"rect": [0, 0, 4, 4]},
+    ...                    "goal": [3, 2], "object": {"circle": {"radius": 0.2}}})
+    >>> m.bounds, m.object.kind, len(m.obstacles)
+    ((0.0, 0.0, 4.0, 4.0), 'disc', 0)
+    """
+    r = _Reader(source)
+    if not isinstance(data, Mapping):
+        raise r.fail("", "the file is not a YAML mapping; see examples/maps/warehouse.yaml")
+    version = r.get(data, "version", "", 1)
+    if version != 1:
+        raise r.fail("version", f"unsupported format version {version!r}; this dlmkit reads 1")
+    resolution = r.number(r.get(data, "resolution", ""), "resolution", positive=True)
+    kind, spec = r.shape(r.get(data, "boundary", ""), "boundary", allow=("rect", "polygon"))
+    boundary = r.rect(spec, "boundary.rect") if kind == "rect" else r.polygon(spec,
+                                                                              "boundary.polygon")
+    raw_obstacles = r.get(data, "obstacles", "", []) or []
+    if not isinstance(raw_obstacles, list):
+        raise r.fail("obstacles", "expected a list of shapes")
+    obstacles = tuple(_obstacle(r, o, f"obstacles[{i}]") for i, o in enumerate(raw_obstacles))
+    robot, robot_mass = _body(r, data, "robot", Footprint.disc(0.15), 1.8)
+    if not robot.is_disc:
+        raise r.fail("robot", "the robot must be a disc: {radius: 0.15}")
+    obj, obj_mass = _body(r, data, "object", Footprint.rect((1.2, 0.8)), 0.1)
+    m = Map(
+        name=str(r.get(data, "name", "", Path(source).stem if source else "map")),
+        resolution=resolution,
+        boundary=boundary,
+        obstacles=obstacles,
+        goal=r.point(r.get(data, "goal", ""), "goal"),
+        robot=robot,
+        object=obj,
+        robot_mass=robot_mass,
+        object_mass=obj_mass,
+        source=source,
+    )
+    _place_goal(r, m)
+    return m
+
+
+# --------------------------------------------------------------------------- ROS map_server
+
+
+def occupancy_from_ros(image: np.ndarray, *, negate: bool, occupied_thresh: float,
+                       free_thresh: float, mode: str = "trinary") -> np.ndarray:
+    """Occupancy values of a map_server image, as Nav2's map_server computes them.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W) or (H, W, C), uint8 or uint16
+        The image as stored, row 0 at the top; channels in RGB(A) order.
+
+    Returns
+    -------
+    ndarray of shape (H, W), int8
+        0 free, 100 occupied, -1 unknown, values in between in ``scale`` and ``raw`` modes,
+        row 0 at the top (the image's own order).
+
+    Examples
+    --------
+    >>> img = np.array([[0, 254, 205]], np.uint8)
+    >>> occupancy_from_ros(img, negate=False, occupied_thresh=0.65, free_thresh=0.196).tolist()
+    [[100, 0, -1]]
+    """
+    img = image.astype(np.float64)
+    if image.dtype == np.uint16:
+        img /= 257.0
+    alpha = None
+    if img.ndim == 3:
+        channels = img[..., :3] if img.shape[2] >= 3 else img[..., :1]
+        if img.shape[2] in (2, 4):
+            alpha = img[..., -1]
+        if mode == "trinary" and alpha is not None:
+            # Nav2 averages the inverted alpha in with the colour channels in trinary mode.
+            channels = np.concatenate([channels, (255.0 - alpha)[..., None]], axis=2)
+        mean = channels.mean(axis=2)
+    else:
+        mean = img
+    shade = mean / 255.0
+    occ = shade if negate else 1.0 - shade
+    out = np.full(shade.shape, -1, np.int8)
+    if mode == "raw":
+        value = np.rint(shade * 255.0)
+        ok = (value >= 0) & (value <= 100)
+        out[ok] = value[ok].astype(np.int8)
+        return out
+    out[occ > occupied_thresh] = 100
+    out[occ < free_thresh] = 0
+    if mode == "scale":
+        mid = (occ <= occupied_thresh) & (occ >= free_thresh)
+        out[mid] = np.rint((occ[mid] - free_thresh) / (occupied_thresh - free_thresh) * 100.0)
+        if alpha is not None:
+            out[alpha < 255.0] = -1
+    return out
+
+
+def _blocked_rectangles(blocked: np.ndarray) -> list[tuple[int, int, int, int]]:
+    """Cover the True cells of a grid by rectangles (row0, row1, col0, col1), rows merged."""
+    rects: list[tuple[int, int, int, int]] = []
+    open_runs: dict[tuple[int, int], int] = {}  # (col0, col1) -> first row
+    h = blocked.shape[0]
+    for i in range(h + 1):
+        runs: set[tuple[int, int]] = set()
+        if i < h:
+            row = np.concatenate([[False], blocked[i], [False]])
+            edges = np.flatnonzero(row[1:] != row[:-1])
+            runs = set(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
+        for run in list(open_runs):
+            if run not in runs:
+                rects.append((open_runs.pop(run), i, run[0], run[1]))
+        for run in runs:
+            open_runs.setdefault(run, i)
+    return rects
+
+
+def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
+    import cv2
+
+    image_name = r.get(data, "image", "")
+    if not isinstance(image_name, str) or not image_name:
+        raise r.fail("image", "expected the image file name")
+    image_path = Path(image_name) if os.path.isabs(image_name) else path.parent / image_name
+    if not image_path.is_file():
+        raise r.fail("image", f"image file {str(image_path)!r} not found; check the path "
+                     "(it is relative to the YAML file)")
+    image = cv2.imread(str(image_path), cv2.IMREAD_UNCHANGED)
+    if image is None:
+        raise r.fail("image", f"{str(image_path)!r} is not a readable PGM/PNG image")
+    if image.ndim == 3:  # OpenCV gives BGR(A); Nav2 reads RGB(A)
+        image = image[..., [2, 1, 0, 3][: image.shape[2]]] if image.shape[2] in (3, 4) else image
+    resolution = r.number(r.get(data, "resolution", ""), "resolution", positive=True)
+    origin = r.get(data, "origin", "")
+    ox, oy, oyaw = r.point(origin, "origin", 3)
+    if abs(oyaw) > 1e-9:
+        raise r.fail("origin", f"a rotated origin (yaw {oyaw}) is not supported; set yaw to 0 "
+                     "by rotating the image")
+    negate = r.get(data, "negate", "", 0)
+    if negate not in (0, 1, True, False):
+        raise r.fail("negate", f"expected 0 or 1, got {negate!r}")
+    occ_t = r.number(r.get(data, "occupied_thresh", "", 0.65), "occupied_thresh")
+    free_t = r.number(r.get(data, "free_thresh", "", 0.196), "free_thresh")
+    if not 0.0 <= free_t <= occ_t <= 1.0:
+        raise r.fail("free_thresh", f"need 0 <= free_thresh <= occupied_thresh <= 1, got "
+                     f"{free_t} and {occ_t}")
+    mode = str(r.get(data, "mode", "", "trinary")).lower()
+    if mode not in ("trinary", "scale", "raw"):
+        raise r.fail("mode", f"unknown mode {mode!r}; use trinary, scale or raw")
+    occ = occupancy_from_ros(image, negate=bool(negate), occupied_thresh=occ_t,
+                             free_thresh=free_t, mode=mode)
+    h, w = occ.shape
+    # Only cells that map_server calls free (0) are free; occupied, unknown and partly occupied
+    # cells are obstacles for planning.
+    obstacles = tuple(
+        Obstacle.polygon(rect_vertices(
+            (ox + (c0 + c1) / 2 * resolution, oy + (h - (i0 + i1) / 2) * resolution),
+            ((c1 - c0) * resolution, (i1 - i0) * resolution)))
+        for i0, i1, c0, c1 in _blocked_rectangles(occ != 0)
+    )
+    merged = {**data, **{k: v for k, v in overrides.items() if v is not None}}
+    if "goal" not in merged:
+        raise r.fail("goal", "a ROS map has no goal; add 'goal: [x, y]' to the YAML or pass "
+                     "--goal X Y")
+    robot, robot_mass = _body(r, merged, "robot", Footprint.disc(0.15), 1.8)
+    obj, obj_mass = _body(r, merged, "object", Footprint.rect((1.2, 0.8)), 0.1)
+    m = Map(
+        name=str(merged.get("name", path.stem)),
+        resolution=resolution,
+        boundary=rect_vertices((ox + w * resolution / 2, oy + h * resolution / 2),
+                               (w * resolution, h * resolution)),
+        obstacles=obstacles,
+        goal=r.point(merged["goal"], "goal"),
+        robot=robot,
+        object=obj,
+        robot_mass=robot_mass,
+        object_mass=obj_mass,
+        source=str(path),
+    )
+    _place_goal(r, m)
+    return m
+
+
+def load_map(path: str | os.PathLike, *, goal: Sequence[float] | None = None,
+             object: Mapping | None = None, robot: Mapping | None = None) -> Map:
+    """Read a map file: dlmkit YAML (version 1) or a ROS map_server YAML with its image.
+
+    Parameters
+    ----------
+    path : path-like
+        The YAML file.
+    goal, object, robot : optional
+        Override (or, for ROS maps, supply) the goal ``[x, y]``, the object footprint
+        (e.g. ``{"rect": {"size": [1.2, 0.8]}}``) and the robot (``{"radius": 0.15}``).
+
+    Raises
+    ------
+    MapError
+        If the file is missing, not YAML, or a field is missing or wrong.
+    """
+    import yaml
+
+    p = Path(path)
+    source = str(p)
+    r = _Reader(source)
+    if not p.is_file():
+        raise MapError("file not found; check the path", source=source)
+    try:
+        text = p.read_bytes().decode("utf-8")
+        if "\x00" in text:
+            raise UnicodeDecodeError("utf-8", b"", 0, 1, "NUL byte")
+        data = yaml.safe_load(text)
+    except UnicodeDecodeError:
+        raise MapError("not a text YAML file (binary content); pass the map's .yaml file, "
+                       "not its image", source=source) from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else None
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise MapError(f"malformed YAML ({problem}); fix the syntax", source=source,
+                       field=where) from None
+    if not isinstance(data, Mapping):
+        raise r.fail("", "the file is not a YAML mapping; see examples/maps/warehouse.yaml")
+    overrides = {"goal": goal, "object": object, "robot": robot}
+    if "image" in data:
+        return _load_ros(r, data, p, overrides)
+    data = {**data, **{k: v for k, v in overrides.items() if v is not None}}
+    return map_from_dict(data, source=source)
