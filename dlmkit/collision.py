@@ -16,14 +16,21 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
-from .maps import Footprint, Map, Obstacle
+from .maps import Footprint, Map, Obstacle, _ccw
 
 __all__ = ["CollisionChecker"]
 
 _HALF_HEIGHT = 0.5
 
 
+def _request() -> fcl.CollisionRequest:
+    # FCL's libccd solver reports false contacts between thin convex prisms several cm apart;
+    # its own GJK implementation is exact here.
+    return fcl.CollisionRequest(gjk_solver_type=fcl.GJKSolverType.GST_INDEP)
+
+
 def _prism(vertices: np.ndarray) -> fcl.Convex:
+    vertices = _ccw(np.asarray(vertices, float))  # faces must wind outwards
     n = len(vertices)
     verts = np.vstack([np.c_[vertices, np.full(n, -_HALF_HEIGHT)],
                        np.c_[vertices, np.full(n, _HALF_HEIGHT)]])
@@ -92,7 +99,7 @@ class CollisionChecker:
         self._static.setup()
         self._objects = objects  # keep the geometry alive as long as the manager
         self._body = [fcl.CollisionObject(g, fcl.Transform()) for g in _footprint_geoms(footprint)]
-        self._request = fcl.CollisionRequest()
+        self._request = _request()
         self._boundary = Polygon(m.boundary)
         shapely.prepare(self._boundary)
 
@@ -123,7 +130,7 @@ class CollisionChecker:
                 pose_b: Sequence[float]) -> bool:
         """Whether two footprints at their poses (x, y, yaw) intersect."""
         ta, tb = _transform(*pose_a), _transform(*pose_b)
-        req = fcl.CollisionRequest()
+        req = _request()
         for ga in _footprint_geoms(a):
             for gb in _footprint_geoms(b):
                 if fcl.collide(fcl.CollisionObject(ga, ta), fcl.CollisionObject(gb, tb), req,

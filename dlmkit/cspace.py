@@ -3,7 +3,7 @@
 A pose is free when the footprint lies inside the boundary and touches no obstacle. For a
 translating footprint F, the poses where it touches an obstacle O form the Minkowski sum
 O + (-F) (the C-obstacle). dlmkit writes every C-obstacle as a union of convex polygons, simple
-polygons and discs, and rasterises them with OpenCV at sub-pixel precision:
+polygons and discs, and rasterises them by testing cell centres exactly:
 
 * disc footprint of radius r: O + D(r) = O plus a capsule around every edge; a circle grows by r;
 * convex footprint part P: for a convex O, the convex hull of all vertex sums; for a non-convex
@@ -25,12 +25,10 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from .grid import Grid
-from .maps import Footprint, Map, Obstacle
+from .maps import Footprint, Map, Obstacle, _is_convex
 
-__all__ = ["CSpace", "build_cspace", "yaws_for", "clearance", "free_geometry"]
-
-_SHIFT = 8  # sub-pixel bits for OpenCV drawing
-_SCALE = 1 << _SHIFT
+__all__ = ["CSpace", "build_cspace", "yaws_for", "clearance", "free_geometry", "rasterise",
+           "obstacle_clearance"]
 
 # A primitive is ("convex", (N, 2) array), ("poly", (N, 2) array) or ("circle", (x, y), r),
 # all in world coordinates.
@@ -124,25 +122,108 @@ def _wall_shapes(boundary: np.ndarray) -> list[tuple]:
     return [("segment", np.array([boundary[i], boundary[(i + 1) % n]])) for i in range(n)]
 
 
-def _rasterise(mask: np.ndarray, prims: list[Primitive], grid: Grid,
-               offset: tuple[int, int] = (0, 0)) -> None:
-    """Set to 1 every cell of ``mask`` whose centre lies in one of the primitives.
+def _ccw_prim(v: np.ndarray) -> np.ndarray:
+    x, y = v[:, 0], v[:, 1]
+    area2 = np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)
+    return v if area2 >= 0 else v[::-1]
 
-    ``offset`` = (row0, col0) of ``mask``'s top-left cell within ``grid``.
-    """
-    shift = np.array([offset[1], offset[0]], float)
-    px = 1.0 / grid.resolution
+
+def _row_spans(p: Primitive, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World x-interval [lo, hi] of a convex primitive on each row at height y (lo > hi: empty)."""
+    if p[0] == "circle":
+        (cx, cy), r = p[1], p[2]
+        gap = r * r - (y - cy) ** 2
+        half = np.where(gap >= 0, np.sqrt(np.maximum(gap, 0.0)), -np.inf)
+        return cx - half, cx + half
+    v = _ccw_prim(p[1])
+    a = v
+    e = v[np.r_[1:len(v), 0]] - v
+    lo = np.full(y.shape, -np.inf)
+    hi = np.full(y.shape, np.inf)
+    dy = y[:, None] - a[None, :, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cut = a[None, :, 0] + e[None, :, 0] * dy / e[None, :, 1]
+    up, down, flat = e[:, 1] > 0, e[:, 1] < 0, e[:, 1] == 0
+    if up.any():
+        hi = cut[:, up].min(axis=1)
+    if down.any():
+        lo = cut[:, down].max(axis=1)
+    if flat.any():  # a horizontal edge keeps only the rows on its inner side
+        bad = (e[None, flat, 0] * dy[:, flat] < -1e-12).any(axis=1)
+        lo[bad], hi[bad] = np.inf, -np.inf
+    return lo, hi
+
+
+def _convex_pieces(prims: list[Primitive]) -> list[Primitive]:
+    """Replace each simple polygon by its triangles, so that every primitive is convex."""
+    out: list[Primitive] = []
     for p in prims:
-        if p[0] == "circle":
-            c = np.rint((grid.to_pixels(np.array([p[1]]))[0] - shift) * _SCALE).astype(int)
-            cv2.circle(mask, (int(c[0]), int(c[1])), int(round(p[2] * px * _SCALE)), 1,
-                       thickness=-1, lineType=cv2.LINE_8, shift=_SHIFT)
+        if p[0] == "poly" and not _is_convex(p[1]):
+            tris = shapely.constrained_delaunay_triangles(Polygon(p[1]))
+            out.extend(("convex", np.asarray(t.exterior.coords)[:3]) for t in tris.geoms)
         else:
-            pts = np.rint((grid.to_pixels(p[1]) - shift) * _SCALE).astype(np.int32)
-            if p[0] == "convex":
-                cv2.fillConvexPoly(mask, pts, 1, lineType=cv2.LINE_8, shift=_SHIFT)
+            out.append(("convex", p[1]) if p[0] == "poly" else p)
+    return out
+
+
+class _Scan:
+    """Scan conversion of convex primitives into a difference array over a window of the grid:
+    each primitive adds ``value`` on the interval of cell centres it covers in each row, and one
+    cumulative sum per row paints them all."""
+
+    def __init__(self, grid: Grid, shape: tuple[int, int], offset: tuple[int, int] = (0, 0)):
+        xs, ys = grid.centers()
+        (r0, c0), (h, w) = offset, shape
+        self.xs, self.ys = xs[c0:c0 + w], ys[r0:r0 + h]
+        self.res = grid.resolution
+        self.shape = shape
+        self.diff = np.zeros((h, w + 1), np.int32)
+
+    def add(self, prims: list[Primitive], value: int = 1) -> None:
+        h, w = self.shape
+        if h == 0 or w == 0:
+            return
+        res, x_first, y_first = self.res, self.xs[0], self.ys[0]
+        for p in _convex_pieces(prims):
+            if p[0] == "circle":
+                (_, cy), r = p[1], p[2]
+                lo_y, hi_y = cy - r, cy + r
             else:
-                cv2.fillPoly(mask, [pts], 1, lineType=cv2.LINE_8, shift=_SHIFT)
+                lo_y, hi_y = p[1][:, 1].min(), p[1][:, 1].max()
+            i0 = max(int(math.ceil((y_first - hi_y) / res - 1e-9)), 0)
+            i1 = min(int(math.floor((y_first - lo_y) / res + 1e-9)) + 1, h)
+            if i1 <= i0:
+                continue
+            lo, hi = _row_spans(p, self.ys[i0:i1])
+            j_lo = np.clip(np.ceil((lo - x_first) / res - 1e-9), 0, w).astype(np.intp)
+            j_hi = np.clip(np.floor((hi - x_first) / res + 1e-9), -1, w - 1).astype(np.intp)
+            keep = j_lo <= j_hi
+            rows = np.arange(i0, i1)[keep]
+            self.diff[rows, j_lo[keep]] += value
+            self.diff[rows, j_hi[keep] + 1] -= value
+
+    def counts(self) -> np.ndarray:
+        return np.cumsum(self.diff[:, :-1], axis=1)
+
+
+def rasterise(mask: np.ndarray, prims: list[Primitive], grid: Grid,
+              offset: tuple[int, int] = (0, 0)) -> None:
+    """Set to 1 every cell of ``mask`` whose centre lies in (or on) one of the primitives.
+
+    Every primitive is scan-converted exactly (non-convex polygons are first split into
+    triangles), so the raster has no bias towards either side of an edge.
+
+    Parameters
+    ----------
+    mask : ndarray of shape (h, w), uint8 or bool
+        A window of ``grid`` whose top-left cell is ``offset`` = (row0, col0).
+    prims : list of primitives
+        ("convex", (N, 2) vertices), ("poly", (N, 2) vertices of a simple polygon) or
+        ("circle", (x, y), r), in world coordinates.
+    """
+    scan = _Scan(grid, mask.shape, offset)
+    scan.add(prims)
+    mask |= (scan.counts() > 0).astype(mask.dtype)
 
 
 def clearance(blocked: np.ndarray, resolution: float) -> np.ndarray:
@@ -223,28 +304,23 @@ def build_cspace(m: Map, grid: Grid, footprint: Footprint, orientations: int = 1
     """
     yaws = yaws_for(footprint, orientations)
     h, w = grid.shape
-    inside = np.zeros((h, w), np.uint8)
-    _rasterise(inside, [("poly", m.boundary)], grid)
-    inside = inside.astype(bool)
+    inside = np.zeros((h, w), bool)
+    rasterise(inside, [("poly", m.boundary)], grid)
     walls = _wall_shapes(m.boundary)
     obstacles = [_obstacle_shape(o) for o in m.obstacles]
     free_by_yaw = np.empty((len(yaws), h, w), bool)
     away_from_wall = np.zeros((h, w), bool)
-    mask = np.empty((h, w), np.uint8)
-    band = np.empty((h, w), np.uint8)
+    band_bit = 1 << 16  # the wall band is counted in the upper half of the same counters
     for k, yaw in enumerate(yaws):
-        mask.fill(0)
-        band.fill(0)
-        for s in walls:
-            prims = _minkowski(s, footprint, yaw)
-            _rasterise(mask, prims, grid)
-            if wall_band > 0:
-                _rasterise(band, _grown(prims, wall_band), grid)
-        for s in obstacles:
-            _rasterise(mask, _minkowski(s, footprint, yaw), grid)
-        free_k = inside & (mask == 0)
+        scan = _Scan(grid, (h, w))
+        wall_prims = [p for s in walls for p in _minkowski(s, footprint, yaw)]
+        scan.add(wall_prims + [p for s in obstacles for p in _minkowski(s, footprint, yaw)])
+        if wall_band > 0:
+            scan.add(_grown(wall_prims, wall_band), band_bit)
+        counts = scan.counts()
+        free_k = inside & ((counts & (band_bit - 1)) == 0)
         free_by_yaw[k] = free_k
-        away_from_wall |= free_k & (band == 0)
+        away_from_wall |= free_k & (counts < band_bit)
     free = free_by_yaw.any(axis=0)
     return CSpace(grid, footprint, yaws, free_by_yaw, inside, free & ~away_from_wall,
                   float(wall_band))
@@ -275,8 +351,7 @@ def obstacle_clearance(m: Map, grid: Grid, footprint: Footprint, yaws: np.ndarra
     mask = np.empty_like(best, np.uint8)
     for yaw in yaws:
         mask.fill(0)
-        for s in shapes:
-            _rasterise(mask, _minkowski(s, footprint, yaw), grid, (r0, c0))
+        rasterise(mask, [p for s in shapes for p in _minkowski(s, footprint, yaw)], grid, (r0, c0))
         np.maximum(best, clearance(mask.astype(bool), grid.resolution), out=best)
     return slice(r0, r1), slice(c0, c1), best
 

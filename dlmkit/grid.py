@@ -9,18 +9,28 @@ lower-left cell; cell (i, j) has its centre at ``x = x0 + (j + 0.5) res`` and
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import ConfigError, GridTooLargeError
 
-__all__ = ["Grid", "BYTES_PER_CELL", "DEFAULT_MEMORY_LIMIT"]
+__all__ = ["Grid", "bytes_per_cell", "DEFAULT_MEMORY_LIMIT"]
 
-#: Working memory a DLM build needs per cell (arrays of the C-space, planner and layers).
-BYTES_PER_CELL = 160
-#: Grids whose estimate exceeds this are refused before any allocation.
-DEFAULT_MEMORY_LIMIT = 8 * 2**30
+#: Grids whose estimate exceeds this are refused before any allocation: 3/4 of physical memory.
+try:
+    DEFAULT_MEMORY_LIMIT = int(0.75 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+except (ValueError, OSError, AttributeError):  # pragma: no cover - non-POSIX
+    DEFAULT_MEMORY_LIMIT = 8 * 2**30
+
+
+def bytes_per_cell(orientations: int = 1) -> int:
+    """Working memory a DLM build needs per cell: one byte per yaw of the C-space, the float
+    layers, and the planner's scratch arrays (measured peak of the fmm build, rounded up)."""
+    return 200 + orientations
+
+
 
 
 @dataclass(frozen=True)
@@ -40,7 +50,7 @@ class Grid:
 
     @staticmethod
     def covering(bounds: tuple[float, float, float, float], resolution: float, *,
-                 memory_limit: int = DEFAULT_MEMORY_LIMIT) -> Grid:
+                 memory_limit: int = DEFAULT_MEMORY_LIMIT, orientations: int = 1) -> Grid:
         """The grid of cells of side ``resolution`` that covers ``bounds`` (xmin, ymin, xmax, ymax).
 
         Raises
@@ -61,7 +71,7 @@ class Grid:
                               f"map ({span:.3g} m); use a value below {span / 4:.3g}")
         w = max(1, math.ceil((x1 - x0) / resolution - 1e-9))
         h = max(1, math.ceil((y1 - y0) / resolution - 1e-9))
-        need = w * h * BYTES_PER_CELL
+        need = w * h * bytes_per_cell(orientations)
         if need > memory_limit:
             raise GridTooLargeError(
                 f"resolution: {resolution} m gives a {h} x {w} grid ({h * w:,} cells) that needs "

@@ -430,8 +430,9 @@ def occupancy_from_ros(image: np.ndarray, *, negate: bool, occupied_thresh: floa
         if img.shape[2] in (2, 4):
             alpha = img[..., -1]
         if mode == "trinary" and alpha is not None:
-            # Nav2 averages the inverted alpha in with the colour channels in trinary mode.
-            channels = np.concatenate([channels, (255.0 - alpha)[..., None]], axis=2)
+            # Nav2 averages alpha in with the colour channels in trinary mode (it appends
+            # MaxRGB - opacity, which is the alpha value), so transparency darkens a pixel.
+            channels = np.concatenate([channels, alpha[..., None]], axis=2)
         mean = channels.mean(axis=2)
     else:
         mean = img

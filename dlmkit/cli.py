@@ -1,0 +1,54 @@
+"""The ``dlmkit`` command line. Each sub-command lives in ``dlmkit.commands.<name>`` with
+``add_parser(subparsers)`` and ``run(args) -> int``; this module only dispatches and turns
+dlmkit's errors into one line on stderr and exit code 2."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+from collections.abc import Sequence
+
+from . import __version__
+from .errors import DlmkitError
+
+__all__ = ["main", "build_parser"]
+
+#: Sub-commands in the order ``dlmkit --help`` lists them.
+COMMANDS = ("dlm", "sample", "render", "train", "eval", "plot", "table4")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="dlmkit",
+        description="Difficulty level maps (DLMs) and automatic curricula for robots that push "
+                    "objects to a goal.",
+        epilog="Run 'dlmkit COMMAND --help' for the options of a command.",
+    )
+    parser.add_argument("--version", action="version", version=f"dlmkit {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in COMMANDS:
+        if importlib.util.find_spec(f"dlmkit.commands.{name}") is None:
+            continue
+        module = importlib.import_module(f"dlmkit.commands.{name}")
+        p = module.add_parser(sub)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except DlmkitError as e:
+        print(f"dlmkit {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"dlmkit {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

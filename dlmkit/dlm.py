@@ -1,0 +1,290 @@
+"""The difficulty level map (paper §VI-A, Algorithm 1): DDLM, ODLM, WDLM, BDLM and the total.
+
+All layers are difficulties in [0, 1], 0 easiest, NaN on cells that are not valid starts
+(inside obstacles, unreachable, outside the boundary, or in the wall band).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import shapely
+
+from .cspace import CSpace, build_cspace, obstacle_clearance
+from .errors import ConfigError
+from .grid import Grid
+from .maps import Map, Obstacle
+from .planners import distance_field, planner_names
+
+__all__ = ["DlmOptions", "DifficultyMap", "build_dlm", "LAYERS"]
+
+#: Layers of a :class:`DifficultyMap` that can be exported as images.
+LAYERS = ("total", "ddlm", "bdlm", "odlm", "wdlm")
+
+
+@dataclass(frozen=True)
+class DlmOptions:
+    """Every parameter of a DLM build; the defaults are the paper's where it gives them."""
+
+    resolution: float | None = None
+    """Cell size (m); the map's own resolution when None (the paper used 0.05)."""
+    planner: str = "fmm"
+    """Path-length planner: grid (8-connected Dijkstra), fmm (any-angle), exact, ompl."""
+    footprint: str = "object"
+    """Plan for the pushed ``object`` (default) or the ``robot`` disc (the paper's choice)."""
+    orientations: int = 16
+    """Yaws K at which a polygon footprint is tried; a cell is free when one fits."""
+    radii: tuple[float, ...] = (0.1, 0.2, 0.3, 0.4)
+    """Extended radii r_1 < ... < r_N (m) of the obstacle rings (N_er = 4)."""
+    ring_weights: tuple[float, ...] | None = None
+    """Difficulty of each ring, nearest first; default N, ..., 1 (the paper's w_j = j as ease)."""
+    obstacle_layer: str = "rings"
+    """``rings`` (eq. 10) or ``clearance``: a continuous ramp 1 - clearance / r_N per obstacle."""
+    wall_band: float = 0.05
+    """Thickness (m) of the wall band (eq. 11)."""
+    wall_weight: float | None = None
+    """Difficulty of the wall band before normalisation; default the largest ring weight."""
+    exclude_wall_band: bool = True
+    """Wall-band cells are not valid starts (the paper's choice)."""
+    distance_weight: float = 1.0
+    """Weight of the DDLM in the total."""
+    boundary_weight: float = 1.0
+    """Weight of the BDLM in the total."""
+    planner_options: dict = field(default_factory=dict)
+    """Extra keyword arguments of the planner."""
+
+    def validate(self) -> None:
+        if self.planner not in planner_names():
+            raise ConfigError(f"planner: unknown planner {self.planner!r}; choose one of "
+                              f"{', '.join(planner_names())}")
+        if self.footprint not in ("object", "robot"):
+            raise ConfigError(f"footprint: must be 'object' or 'robot', got {self.footprint!r}")
+        if not (isinstance(self.orientations, int) and 1 <= self.orientations <= 360):
+            raise ConfigError(f"orientations: must be an integer in 1..360, got "
+                              f"{self.orientations!r}")
+        r = np.asarray(self.radii, float)
+        if r.ndim != 1 or len(r) == 0 or not np.all(np.isfinite(r)) or np.any(r <= 0) \
+                or np.any(np.diff(r) <= 0):
+            raise ConfigError(f"radii: need increasing positive radii, got {list(self.radii)}")
+        if self.ring_weights is not None and (len(self.ring_weights) != len(r) or not all(
+                math.isfinite(w) and w >= 0 for w in self.ring_weights)):
+            raise ConfigError(f"ring_weights: need {len(r)} non-negative numbers (one per "
+                              f"radius), got {list(self.ring_weights)}")
+        if self.obstacle_layer not in ("rings", "clearance"):
+            raise ConfigError(f"obstacle_layer: must be 'rings' or 'clearance', got "
+                              f"{self.obstacle_layer!r}")
+        for name in ("wall_band", "distance_weight", "boundary_weight"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"{name}: must be a non-negative number, got {v!r}")
+        if self.distance_weight + self.boundary_weight <= 0:
+            raise ConfigError("distance_weight, boundary_weight: at least one must be positive")
+
+    @property
+    def weights(self) -> np.ndarray:
+        n = len(self.radii)
+        return np.asarray(self.ring_weights if self.ring_weights is not None
+                          else np.arange(n, 0, -1), float)
+
+
+@dataclass(frozen=True, eq=False)
+class DifficultyMap:
+    """A difficulty level map and the arrays it is made of.
+
+    Attributes
+    ----------
+    map : Map
+    grid : Grid
+    cspace : CSpace
+    distance : ndarray of shape (H, W)
+        Path length (m) from each free, reachable cell to the goal; NaN elsewhere.
+    ddlm, odlm, wdlm, bdlm, total : ndarray of shape (H, W)
+        Difficulty layers in [0, 1] (``odlm`` and ``wdlm`` before normalisation), NaN where
+        not ``valid``.
+    valid : ndarray of shape (H, W), bool
+        Valid start cells: free, reachable and (by default) outside the wall band.
+    options : DlmOptions
+    """
+
+    map: Map
+    grid: Grid
+    cspace: CSpace
+    distance: np.ndarray
+    ddlm: np.ndarray
+    odlm: np.ndarray
+    wdlm: np.ndarray
+    bdlm: np.ndarray
+    total: np.ndarray
+    valid: np.ndarray
+    options: DlmOptions
+
+    @property
+    def origin(self) -> tuple[float, float]:
+        return self.grid.origin
+
+    @property
+    def resolution(self) -> float:
+        return self.grid.resolution
+
+    def layer(self, name: str) -> np.ndarray:
+        if name not in LAYERS:
+            raise ConfigError(f"layer: unknown layer {name!r}; choose one of {', '.join(LAYERS)}")
+        return getattr(self, name)
+
+    def value_at(self, x: float, y: float, layer: str = "total") -> float:
+        """Layer value of the cell containing world point (x, y) (NaN outside the grid)."""
+        i, j = self.grid.cell_of(x, y)
+        return float(self.layer(layer)[i, j]) if self.grid.contains(i, j) else math.nan
+
+    def save_npz(self, path: str | os.PathLike) -> None:
+        """Arrays ``distance, ddlm, bdlm, total, valid, origin, resolution`` (and ``odlm``,
+        ``wdlm``) in one compressed .npz, written atomically."""
+        from .export import save_npz
+
+        save_npz(self, path)
+
+    def save_png(self, path: str | os.PathLike, layer: str = "total") -> None:
+        """Grayscale image as in the paper: 255 (1 - difficulty), invalid cells black."""
+        from .export import save_png
+
+        save_png(self, path, layer)
+
+    def save_color(self, path: str | os.PathLike, layers: tuple[str, ...] = ("total",)) -> None:
+        """Colour figure for people: colormap, obstacles and goal drawn, a colour bar."""
+        from .export import save_color
+
+        save_color(self, path, layers)
+
+    def save_ros(self, path: str | os.PathLike, layer: str = "total") -> None:
+        """map_server YAML + PNG (scale mode) that RViz and Nav2 open as an occupancy grid."""
+        from .export import save_ros
+
+        save_ros(self, path, layer)
+
+
+def _normalised(x: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    out = np.full(x.shape, np.nan)
+    top = float(x[valid].max()) if valid.any() else 0.0
+    out[valid] = x[valid] / top if top > 0 else 0.0
+    return out
+
+
+def _obstacle_groups(obstacles: tuple[Obstacle, ...]) -> list[list[Obstacle]]:
+    """Obstacles that touch form one obstacle (e.g. the cell rectangles of a ROS map)."""
+    n = len(obstacles)
+    parent = list(range(n))
+
+    def find(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    geoms = [o.geometry for o in obstacles]
+    if n > 1:
+        left, right = shapely.STRtree(geoms).query(geoms, predicate="intersects")
+        for a, b in zip(left.tolist(), right.tolist(), strict=True):
+            parent[find(a)] = find(b)
+    groups: dict[int, list[Obstacle]] = {}
+    for i, o in enumerate(obstacles):
+        groups.setdefault(find(i), []).append(o)
+    return list(groups.values())
+
+
+def _odlm(m: Map, cs: CSpace, opts: DlmOptions) -> np.ndarray:
+    """Eq. (10): every obstacle adds, on each cell, the weight of the ring its clearance is in."""
+    radii = np.asarray(opts.radii, float)
+    weights = opts.weights
+    odlm = np.zeros(cs.grid.shape)
+    for group in _obstacle_groups(m.obstacles):
+        rows, cols, clear = obstacle_clearance(m, cs.grid, cs.footprint, cs.yaws, group,
+                                               float(radii[-1]))
+        if clear.size == 0:
+            continue
+        if opts.obstacle_layer == "rings":
+            ring = np.searchsorted(radii, clear, side="right")  # 0 = nearest ring, N = beyond
+            contribution = np.append(weights, 0.0)[ring]
+        else:
+            contribution = weights.max() * np.clip(1.0 - clear / radii[-1], 0.0, 1.0)
+        odlm[rows, cols] += contribution
+    return odlm
+
+
+def build_dlm(m: Map, progress: bool = False, **options: Any) -> DifficultyMap:
+    """Build the difficulty level map of a map.
+
+    Parameters
+    ----------
+    m : Map
+    progress : bool
+        Show a progress bar on stderr when the build takes more than a second.
+    **options
+        Fields of :class:`DlmOptions` (resolution, planner, footprint, orientations, radii,
+        ring_weights, obstacle_layer, wall_band, wall_weight, exclude_wall_band,
+        distance_weight, boundary_weight, planner_options).
+
+    Raises
+    ------
+    ConfigError
+        For an unknown option or a value out of range (GridTooLargeError for a grid that would
+        not fit in memory).
+    PlanningError
+        If the footprint does not fit at the goal.
+
+    Examples
+    --------
+    >>> from dlmkit.maps import map_from_dict
+    >>> m = map_from_dict({"resolution": 0.5, "boundary": {"rect": [0, 0, 4, 2]},
+    ...                    "goal": [3.25, 1.0], "object": {"radius": 0.2}})
+    >>> dlm = build_dlm(m, wall_band=0.0)
+    >>> dlm.total.round(1)
+    array([[1. , 0.7, 0.5, 0.2],
+           [1. , 0.7, 0.3, 0. ],
+           [1. , 0.7, 0.3, 0. ],
+           [1. , 0.7, 0.5, 0.2]])
+    """
+    known = {f.name for f in dataclasses.fields(DlmOptions)}
+    unknown = sorted(set(options) - known)
+    if unknown:
+        raise ConfigError(f"unknown option(s) {', '.join(unknown)}; valid options are "
+                          f"{', '.join(sorted(known))}")
+    opts = DlmOptions(**options)
+    opts.validate()
+    resolution = opts.resolution if opts.resolution is not None else m.resolution
+    footprint = m.object if opts.footprint == "object" else m.robot
+    k = 1 if footprint.is_disc else opts.orientations
+    grid = Grid.covering(m.bounds, resolution, orientations=k)
+
+    from tqdm import tqdm
+
+    stages = ["C-space", "distance", "obstacles", "layers"]
+    with tqdm(total=len(stages), desc=f"DLM {m.name}", unit="step", delay=1.0,
+              disable=not progress, leave=False) as bar:
+        bar.set_postfix_str(stages[0], refresh=False)
+        cs = build_cspace(m, grid, footprint, k, opts.wall_band)
+        bar.update()
+        bar.set_postfix_str(f"{stages[1]} ({opts.planner})", refresh=False)
+        distance = distance_field(opts.planner, m, cs, **opts.planner_options)
+        bar.update()
+        bar.set_postfix_str(stages[2], refresh=False)
+        reachable = np.isfinite(distance)
+        valid = reachable & ~cs.near_wall if opts.exclude_wall_band else reachable
+        odlm = _odlm(m, cs, opts)
+        bar.update()
+        bar.set_postfix_str(stages[3], refresh=False)
+        wall_weight = opts.wall_weight if opts.wall_weight is not None else opts.weights.max()
+        wdlm = np.where(cs.near_wall, float(wall_weight), 0.0)
+        ddlm = _normalised(np.nan_to_num(distance), valid)
+        bdlm = _normalised(odlm + wdlm, valid)
+        total = _normalised(opts.distance_weight * np.nan_to_num(ddlm)
+                            + opts.boundary_weight * np.nan_to_num(bdlm), valid)
+        odlm = np.where(valid, odlm, np.nan)
+        wdlm = np.where(valid, wdlm, np.nan)
+        bar.update()
+    return DifficultyMap(m, grid, cs, distance, ddlm, odlm, wdlm, bdlm, total, valid,
+                         dataclasses.replace(opts, resolution=resolution))

@@ -1,0 +1,44 @@
+"""Small fixture maps shared by the tests."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from dlmkit.maps import load_map, map_from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+WAREHOUSE = ROOT / "examples" / "maps" / "warehouse.yaml"
+
+
+@pytest.fixture(scope="session")
+def warehouse():
+    return load_map(WAREHOUSE)
+
+
+def polygon_map_dict() -> dict:
+    """Non-rectangular boundary, a non-convex obstacle, a rotated rectangle, a circle, and a
+    pocket in the top-right corner that the object cannot reach."""
+    return {
+        "name": "polygons",
+        "resolution": 0.05,
+        "boundary": {"polygon": [[0, 0], [6, 0], [6, 4], [3.5, 4], [3.5, 3], [0, 3]]},
+        "obstacles": [
+            {"polygon": [[1.0, 0.8], [2.2, 0.8], [2.2, 1.0], [1.3, 1.0], [1.3, 2.0],
+                         [1.0, 2.0]]},
+            {"rect": {"center": [3.0, 1.5], "size": [0.9, 0.4], "angle_deg": 30}},
+            {"circle": {"center": [4.6, 0.9], "radius": 0.3}},
+            # a wall across the top-right part leaves a pocket above it
+            {"rect": {"center": [4.75, 3.2], "size": [2.5, 0.1], "angle_deg": 0}},
+            {"rect": {"center": [3.55, 3.5], "size": [0.1, 1.0], "angle_deg": 0}},
+        ],
+        "goal": [5.3, 1.8],
+        "robot": {"radius": 0.15},
+        "object": {"rect": {"size": [0.6, 0.4]}},
+    }
+
+
+@pytest.fixture(scope="session")
+def polygon_map():
+    return map_from_dict(polygon_map_dict(), source="polygons")
