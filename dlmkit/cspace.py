@@ -124,34 +124,8 @@ def _wall_shapes(boundary: np.ndarray) -> list[tuple]:
 
 def _ccw_prim(v: np.ndarray) -> np.ndarray:
     x, y = v[:, 0], v[:, 1]
-    area2 = np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)
+    area2 = np.dot(x[:-1], y[1:]) - np.dot(x[1:], y[:-1]) + x[-1] * y[0] - x[0] * y[-1]
     return v if area2 >= 0 else v[::-1]
-
-
-def _row_spans(p: Primitive, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World x-interval [lo, hi] of a convex primitive on each row at height y (lo > hi: empty)."""
-    if p[0] == "circle":
-        (cx, cy), r = p[1], p[2]
-        gap = r * r - (y - cy) ** 2
-        half = np.where(gap >= 0, np.sqrt(np.maximum(gap, 0.0)), -np.inf)
-        return cx - half, cx + half
-    v = _ccw_prim(p[1])
-    a = v
-    e = v[np.r_[1:len(v), 0]] - v
-    lo = np.full(y.shape, -np.inf)
-    hi = np.full(y.shape, np.inf)
-    dy = y[:, None] - a[None, :, 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cut = a[None, :, 0] + e[None, :, 0] * dy / e[None, :, 1]
-    up, down, flat = e[:, 1] > 0, e[:, 1] < 0, e[:, 1] == 0
-    if up.any():
-        hi = cut[:, up].min(axis=1)
-    if down.any():
-        lo = cut[:, down].max(axis=1)
-    if flat.any():  # a horizontal edge keeps only the rows on its inner side
-        bad = (e[None, flat, 0] * dy[:, flat] < -1e-12).any(axis=1)
-        lo[bad], hi[bad] = np.inf, -np.inf
-    return lo, hi
 
 
 def _convex_pieces(prims: list[Primitive]) -> list[Primitive]:
@@ -180,27 +154,54 @@ class _Scan:
         self.diff = np.zeros((h, w + 1), np.int32)
 
     def add(self, prims: list[Primitive], value: int = 1) -> None:
+        polys = [_ccw_prim(p[1]) for p in _convex_pieces(prims) if p[0] != "circle"]
+        circles = [(*p[1], p[2]) for p in prims if p[0] == "circle"]
+        if polys:
+            n = max(len(v) for v in polys)
+            # pad by repeating the last vertex: the extra edges have zero length and cut nothing
+            v = np.stack([np.vstack([q, np.repeat(q[-1:], n - len(q), axis=0)]) for q in polys])
+            self._spans(v[:, :, 1].min(axis=1), v[:, :, 1].max(axis=1), v, value)
+        if circles:
+            c = np.asarray(circles, float)
+            self._spans(c[:, 1] - c[:, 2], c[:, 1] + c[:, 2], c, value)
+
+    def _spans(self, lo_y: np.ndarray, hi_y: np.ndarray, shapes: np.ndarray, value: int) -> None:
+        """Add the row intervals of a batch of polygons (P, N, 2) or circles (P, 3)."""
         h, w = self.shape
         if h == 0 or w == 0:
             return
         res, x_first, y_first = self.res, self.xs[0], self.ys[0]
-        for p in _convex_pieces(prims):
-            if p[0] == "circle":
-                (_, cy), r = p[1], p[2]
-                lo_y, hi_y = cy - r, cy + r
-            else:
-                lo_y, hi_y = p[1][:, 1].min(), p[1][:, 1].max()
-            i0 = max(int(math.ceil((y_first - hi_y) / res - 1e-9)), 0)
-            i1 = min(int(math.floor((y_first - lo_y) / res + 1e-9)) + 1, h)
-            if i1 <= i0:
-                continue
-            lo, hi = _row_spans(p, self.ys[i0:i1])
-            j_lo = np.clip(np.ceil((lo - x_first) / res - 1e-9), 0, w).astype(np.intp)
-            j_hi = np.clip(np.floor((hi - x_first) / res + 1e-9), -1, w - 1).astype(np.intp)
-            keep = j_lo <= j_hi
-            rows = np.arange(i0, i1)[keep]
-            self.diff[rows, j_lo[keep]] += value
-            self.diff[rows, j_hi[keep] + 1] -= value
+        i0 = np.clip(np.ceil((y_first - hi_y) / res - 1e-9), 0, h).astype(np.intp)
+        i1 = np.clip(np.floor((y_first - lo_y) / res + 1e-9) + 1, 0, h).astype(np.intp)
+        count = np.maximum(i1 - i0, 0)
+        which = np.repeat(np.arange(len(count)), count)
+        if len(which) == 0:
+            return
+        starts = np.cumsum(count) - count
+        rows = i0[which] + np.arange(len(which)) - starts[which]
+        y = self.ys[rows]
+        if shapes.ndim == 2:  # circles (x, y, r)
+            cx, cy, r = shapes[which, 0], shapes[which, 1], shapes[which, 2]
+            gap = r * r - (y - cy) ** 2
+            half = np.where(gap >= 0, np.sqrt(np.maximum(gap, 0.0)), -np.inf)
+            lo, hi = cx - half, cx + half
+        else:  # convex polygons, counter-clockwise: inside is left of every edge
+            v = shapes[which]
+            e = np.roll(v, -1, axis=1) - v
+            dy = y[:, None] - v[:, :, 1]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cut = v[:, :, 0] + e[:, :, 0] * dy / e[:, :, 1]
+            hi = np.where(e[:, :, 1] > 0, cut, np.inf).min(axis=1)
+            lo = np.where(e[:, :, 1] < 0, cut, -np.inf).max(axis=1)
+            # a horizontal edge keeps only the rows on its inner side
+            bad = ((e[:, :, 1] == 0) & (e[:, :, 0] * dy < -1e-12)).any(axis=1)
+            lo[bad] = np.inf
+        j_lo = np.clip(np.ceil((lo - x_first) / res - 1e-9), 0, w).astype(np.intp)
+        j_hi = np.clip(np.floor((hi - x_first) / res + 1e-9), -1, w - 1).astype(np.intp)
+        keep = j_lo <= j_hi
+        rows, j_lo, j_hi = rows[keep], j_lo[keep], j_hi[keep]
+        np.add.at(self.diff, (rows, j_lo), value)
+        np.add.at(self.diff, (rows, j_hi + 1), -value)
 
     def counts(self) -> np.ndarray:
         return np.cumsum(self.diff[:, :-1], axis=1)

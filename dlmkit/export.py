@@ -102,8 +102,7 @@ def figure(dlm: DifficultyMap, layers: tuple[str, ...] = ("total",), cmap: str =
     width = 4.2 * n * max((x1 - x0) / (y1 - y0), 0.5)
     fig, axes = plt.subplots(1, n, figsize=(width + 1.0, 5.0), squeeze=False,
                              layout="constrained")
-    colours = matplotlib.colormaps[cmap].copy()
-    colours.set_bad("0.88")
+    colours = matplotlib.colormaps[cmap].with_extremes(bad="0.88")
     for ax, name in zip(axes[0], layers, strict=True):
         data = np.ma.masked_invalid(dlm.layer(name))
         im = ax.imshow(data, extent=dlm.grid.extent, origin="upper", cmap=colours,

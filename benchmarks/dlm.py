@@ -1,0 +1,160 @@
+"""Speed and memory of the DLM build, measured side by side in one run.
+
+    python benchmarks/dlm.py            # everything (about a minute on 2 cores)
+    python benchmarks/dlm.py --quick    # skip the large warehouse
+
+Each measurement runs in a fresh subprocess so that its peak memory (max RSS) is its own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+WAREHOUSE = ROOT / "examples" / "maps" / "warehouse.yaml"
+
+
+def large_warehouse(shelves: int = 400, resolution: float = 0.05):
+    """100 m x 60 m with shelves of 3.0 x 1.0 m on a 5 m x 3 m pitch (20 x 20 for 400)."""
+    from dlmkit import map_from_dict
+
+    cols = 20
+    rows = math.ceil(shelves / cols)
+    obstacles = []
+    for k in range(shelves):
+        i, j = divmod(k, rows) if shelves < 400 else (k % cols, k // cols)
+        obstacles.append({"rect": {"center": [2.5 + 5.0 * i, 1.5 + 3.0 * j], "size": [3.0, 1.0]}})
+    return map_from_dict({"name": f"large{shelves}", "resolution": resolution,
+                          "boundary": {"rect": [0, 0, 100, 60]}, "obstacles": obstacles,
+                          "goal": [97.5, 30.0], "object": {"rect": {"size": [1.2, 0.8]}}})
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _time(fn, repeat: int) -> float:
+    best = math.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def measure(name: str, arg: str) -> dict:
+    """One measurement, run inside a child process."""
+    import numpy as np
+
+    from dlmkit import build_dlm, load_map
+    from dlmkit.cspace import build_cspace
+    from dlmkit.grid import Grid
+    from dlmkit.planners import distance_field
+    from dlmkit.planners.grid import astar_per_cell
+
+    m = load_map(WAREHOUSE)
+    if name == "astar":  # the paper's per-cell A*, timed on a sample of cells
+        res = float(arg)
+        cs = build_cspace(m, Grid.covering(m.bounds, res), m.object)
+        cells = np.argwhere(cs.free)
+        sample = cells[np.random.default_rng(0).choice(len(cells), 200, replace=False)]
+        t = time.perf_counter()
+        astar_per_cell(m, cs, sample)
+        per_cell = (time.perf_counter() - t) / len(sample)
+        return {"seconds": per_cell * len(cells), "cells": len(cells), "sampled": len(sample)}
+    if name == "ddlm":  # planner alone on a prebuilt C-space
+        planner, res = arg.split(":")
+        cs = build_cspace(m, Grid.covering(m.bounds, float(res)), m.object)
+        distance_field(planner, m, cs)
+        base = _rss_mb()
+        s = _time(lambda: distance_field(planner, m, cs), 3)
+        return {"seconds": s, "peak_mb": _rss_mb() - base}
+    if name == "skfmm":  # a bare scikit-fmm call on the same grid and mask
+        import skfmm
+
+        res = float(arg)
+        cs = build_cspace(m, Grid.covering(m.bounds, res), m.object)
+        xs, ys = cs.grid.centers()
+        phi = np.hypot(xs[None, :] - m.goal[0], ys[:, None] - m.goal[1]) - 3 * res
+        phi = np.ma.MaskedArray(phi, ~cs.free)
+        s = _time(lambda: skfmm.distance(phi, dx=res, order=2), 3)
+        return {"seconds": s}
+    if name == "build":  # the whole build_dlm
+        planner, res, which = arg.split(":")
+        mm = m if which == "warehouse" else large_warehouse(int(which))
+        base = _rss_mb()
+        repeat = 3 if which == "warehouse" else 1
+        s = _time(lambda: build_dlm(mm, resolution=float(res), planner=planner), repeat)
+        d = build_dlm(mm, resolution=float(res), planner=planner) if repeat > 1 else None
+        return {"seconds": s, "peak_mb": _rss_mb() - base,
+                "cells": int(np.prod(Grid.covering(mm.bounds, float(res)).shape)),
+                "valid": int(d.valid.sum()) if d is not None else None}
+    raise ValueError(name)
+
+
+def run(name: str, arg: str) -> dict:
+    out = subprocess.run([sys.executable, __file__, "--one", name, arg], capture_output=True,
+                         text=True, check=True, timeout=1800)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--one", nargs=2, help=argparse.SUPPRESS)
+    p.add_argument("--quick", action="store_true", help="skip the large warehouse")
+    args = p.parse_args()
+    if args.one:
+        print(json.dumps(measure(*args.one)))
+        return
+
+    print("== warehouse, 5 cm: DDLM by one Dijkstra vs the paper's A* from every cell")
+    astar = run("astar", "0.05")
+    grid = run("ddlm", "grid:0.05")
+    fmm5 = run("ddlm", "fmm:0.05")
+    print(f"  per-cell A* ({astar['cells']} cells, timed on {astar['sampled']}, extrapolated): "
+          f"{astar['seconds']:.1f} s")
+    for label, r in (("grid Dijkstra", grid), ("fmm", fmm5)):
+        print(f"  {label:<14} {r['seconds'] * 1e3:6.1f} ms  -> "
+              f"{astar['seconds'] / r['seconds']:.0f}x faster than per-cell A*")
+
+    print("== warehouse, 1 cm: whole build_dlm (fmm) vs a bare scikit-fmm call on the same grid")
+    bare = run("skfmm", "0.01")
+    build = run("build", "fmm:0.01:warehouse")
+    print(f"  bare skfmm.distance (order 2): {bare['seconds'] * 1e3:.0f} ms")
+    print(f"  build_dlm ({build['cells']:,} cells): {build['seconds'] * 1e3:.0f} ms "
+          f"= {build['seconds'] / bare['seconds']:.2f}x the bare call; "
+          f"peak memory +{build['peak_mb']:.0f} MB")
+    for planner in ("grid", "exact", "ompl"):
+        try:
+            r = run("build", f"{planner}:0.05:warehouse")
+            r1 = run("build", f"{planner}:0.01:warehouse") if planner != "ompl" else None
+        except subprocess.CalledProcessError as e:
+            print(f"  {planner}: failed ({e.stderr.strip().splitlines()[-1] if e.stderr else e})")
+            continue
+        line = f"  {planner}: 5 cm {r['seconds']:.2f} s (+{r['peak_mb']:.0f} MB)"
+        if r1:
+            line += f", 1 cm {r1['seconds']:.2f} s (+{r1['peak_mb']:.0f} MB)"
+        print(line)
+
+    if args.quick:
+        return
+    print("== large warehouse 100 m x 60 m, 400 shelves")
+    for res in (0.2, 0.1, 0.05):
+        r = run("build", f"fmm:{res}:400")
+        print(f"  {res:>4} m: {r['cells']:>9,} cells  {r['seconds']:6.2f} s  "
+              f"peak +{r['peak_mb']:.0f} MB")
+    print("  obstacle count at 0.1 m:")
+    for n in (100, 200, 400):
+        r = run("build", f"fmm:0.1:{n}")
+        print(f"  {n:>4} shelves: {r['seconds']:6.2f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,108 @@
+"""Path-length fields: grid Dijkstra against the literal per-cell A*, fast marching against
+analytic geodesics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dlmkit.cspace import build_cspace
+from dlmkit.errors import ConfigError, PlanningError
+from dlmkit.grid import Grid
+from dlmkit.maps import map_from_dict
+from dlmkit.planners import distance_field
+from dlmkit.planners.grid import astar_per_cell
+
+
+def _cspace(m, res, orientations=8):
+    return build_cspace(m, Grid.covering(m.bounds, res), m.object, orientations)
+
+
+def test_dijkstra_equals_per_cell_astar(polygon_map):
+    cs = _cspace(polygon_map, 0.1)
+    field = distance_field("grid", polygon_map, cs)
+    rng = np.random.default_rng(0)
+    cells = np.argwhere(cs.free)
+    cells = cells[rng.choice(len(cells), 150, replace=False)]
+    literal = astar_per_cell(polygon_map, cs, cells)
+    assert np.allclose(field[cells[:, 0], cells[:, 1]], literal, equal_nan=True, atol=1e-9)
+    assert np.isnan(literal).sum() > 0  # the pocket is among the samples: unreachable both ways
+    assert np.isfinite(literal).sum() > 100
+
+
+def _room(obstacles=(), res=0.05, goal=(6.5, 3.0), r=0.2):
+    return map_from_dict({"resolution": res, "boundary": {"rect": [0, 0, 8, 6]}, "goal": list(goal),
+                          "obstacles": list(obstacles), "object": {"circle": {"radius": r}}})
+
+
+def _errors(m, field, exact, far=0.5):
+    cs_free = np.isfinite(field)
+    xs, ys = Grid.covering(m.bounds, m.resolution).centers()
+    xx, yy = np.meshgrid(xs, ys)
+    keep = cs_free & (np.hypot(xx - m.goal[0], yy - m.goal[1]) > far)
+    rel = np.abs(field[keep] - exact[keep]) / exact[keep]
+    return rel.mean(), rel.max()
+
+
+def test_fmm_in_an_empty_room_is_euclidean():
+    m = _room()
+    cs = _cspace(m, m.resolution)
+    field = distance_field("fmm", m, cs)
+    xs, ys = cs.grid.centers()
+    exact = np.hypot(xs[None, :] - 6.5, ys[:, None] - 3.0)
+    mean, worst = _errors(m, field, exact)
+    assert mean < 0.005 and worst < 0.02
+    grid_mean, _ = _errors(m, distance_field("grid", m, cs), exact)
+    assert grid_mean > 0.01  # the 8-connected grid overestimates: the reason for fmm
+
+
+def _around_disc(px, py, g, c, rho):
+    """Shortest path from p to g around a disc (centre c, radius rho)."""
+    p, g, c = np.stack([px, py], -1), np.asarray(g, float), np.asarray(c, float)
+    d = g - p
+    t = np.clip(((c - p) * d).sum(-1) / (d * d).sum(-1), 0.0, 1.0)
+    closest = p + t[..., None] * d
+    blocked = np.linalg.norm(closest - c, axis=-1) < rho
+    straight = np.linalg.norm(d, axis=-1)
+    dp, dg = np.linalg.norm(p - c, axis=-1), float(np.linalg.norm(g - c))
+    vp, vg = p - c, g - c
+    theta = np.arccos(np.clip((vp @ vg) / (dp * dg), -1.0, 1.0))
+    wrap = (np.sqrt(np.maximum(dp**2 - rho**2, 0)) + math.sqrt(dg**2 - rho**2)
+            + rho * (theta - np.arccos(np.minimum(rho / dp, 1)) - math.acos(rho / dg)))
+    return np.where(blocked, wrap, straight)
+
+
+def test_fmm_around_a_disc_matches_the_analytic_geodesic():
+    # Fast marching is first order where the front runs along a staircase C-obstacle: at 5 cm
+    # cells the worst cell (just behind the disc) is off by 3.5 %, at 2 cm by 1.6 %.
+    m = _room([{"circle": {"center": [4.0, 3.0], "radius": 0.6}}], res=0.02)
+    cs = _cspace(m, m.resolution)
+    field = distance_field("fmm", m, cs)
+    xs, ys = cs.grid.centers()
+    xx, yy = np.meshgrid(xs, ys)
+    exact = _around_disc(xx, yy, m.goal, (4.0, 3.0), 0.8)
+    behind = np.isfinite(field) & (xx < 3.0) & (np.abs(yy - 3.0) < 0.5)
+    assert np.all(exact[behind] > np.hypot(xx - 6.5, yy - 3.0)[behind] + 0.01)  # wraps around
+    mean, worst = _errors(m, field, exact)
+    assert mean < 0.005 and worst < 0.02
+
+
+def test_unreachable_cells_are_nan(polygon_map):
+    cs = _cspace(polygon_map, 0.05)
+    for name in ("grid", "fmm"):
+        field = distance_field(name, polygon_map, cs)
+        i, j = cs.grid.cell_of(4.8, 3.6)  # inside the closed pocket
+        assert cs.free[i, j] and np.isnan(field[i, j])
+        assert np.isnan(field[~cs.free]).all()
+        assert np.isfinite(field[cs.grid.cell_of(*polygon_map.goal)])
+
+
+def test_goal_the_footprint_cannot_reach():
+    m = map_from_dict({"resolution": 0.05, "boundary": {"rect": [0, 0, 4, 4]}, "goal": [0.1, 2],
+                       "object": {"rect": {"size": [1.2, 0.8]}}})
+    with pytest.raises(PlanningError, match="does not fit at the goal"):
+        distance_field("fmm", m, _cspace(m, 0.05))
+    with pytest.raises(ConfigError, match="unknown planner 'astar'.*grid, fmm"):
+        distance_field("astar", m, _cspace(m, 0.05))
