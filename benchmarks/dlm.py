@@ -99,6 +99,38 @@ def measure(name: str, arg: str) -> dict:
     raise ValueError(name)
 
 
+def accuracy() -> None:
+    """Relative error of fmm and grid against analytic geodesics (cells > 0.5 m from the goal)."""
+    import numpy as np
+
+    from dlmkit import map_from_dict
+    from dlmkit.cspace import build_cspace
+    from dlmkit.grid import Grid
+    from dlmkit.planners import distance_field
+
+    sys.path.insert(0, str(ROOT))
+    from tests.test_planners import _around_disc
+
+    disc = [{"circle": {"center": [4.0, 3.0], "radius": 0.6}}]
+    for label, obstacles in (("empty room", []), ("disc obstacle", disc)):
+        for res in (0.05, 0.02, 0.01):
+            m = map_from_dict({"resolution": res, "boundary": {"rect": [0, 0, 8, 6]},
+                               "goal": [6.5, 3.0], "obstacles": obstacles,
+                               "object": {"circle": {"radius": 0.2}}})
+            cs = build_cspace(m, Grid.covering(m.bounds, res), m.object)
+            xs, ys = cs.grid.centers()
+            xx, yy = np.meshgrid(xs, ys)
+            exact = (_around_disc(xx, yy, m.goal, (4.0, 3.0), 0.8) if obstacles
+                     else np.hypot(xx - 6.5, yy - 3.0))
+            parts = []
+            for planner in ("fmm", "grid"):
+                field = distance_field(planner, m, cs)
+                keep = np.isfinite(field) & (np.hypot(xx - 6.5, yy - 3.0) > 0.5)
+                rel = np.abs(field[keep] - exact[keep]) / exact[keep]
+                parts.append(f"{planner} mean {100 * rel.mean():.2f} % max {100 * rel.max():.2f} %")
+            print(f"  {label:<13} {res:>4} m: " + "; ".join(parts))
+
+
 def run(name: str, arg: str) -> dict:
     out = subprocess.run([sys.executable, __file__, "--one", name, arg], capture_output=True,
                          text=True, check=True, timeout=1800)
@@ -114,6 +146,8 @@ def main() -> None:
         print(json.dumps(measure(*args.one)))
         return
 
+    print("== accuracy against analytic geodesics (8 m x 6 m room, disc footprint r = 0.2 m)")
+    accuracy()
     print("== warehouse, 5 cm: DDLM by one Dijkstra vs the paper's A* from every cell")
     astar = run("astar", "0.05")
     grid = run("ddlm", "grid:0.05")

@@ -20,6 +20,12 @@ def _check_dir(path: Path) -> None:
                           "create it first")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 @contextlib.contextmanager
 def atomic_paths(*paths: str | os.PathLike) -> Iterator[list[Path]]:
     """Yield temporary paths beside the given ones; on success, move all of them into place,
@@ -45,7 +51,9 @@ def atomic_paths(*paths: str | os.PathLike) -> Iterator[list[Path]]:
             os.close(fd)
             temps.append(Path(name))
         yield temps
+        mode = 0o666 & ~_umask()  # mkstemp creates 0600; give the file the usual mode
         for tmp, final in zip(temps, finals, strict=True):
+            os.chmod(tmp, mode)
             os.replace(tmp, final)
     finally:
         for tmp in temps:
