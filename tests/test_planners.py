@@ -46,6 +46,17 @@ def _errors(m, field, exact, far=0.5):
     return rel.mean(), rel.max()
 
 
+def test_fmm_subdivision_is_what_makes_coarse_grids_accurate():
+    m = _room([{"circle": {"center": [4.0, 3.0], "radius": 0.6}}], res=0.05)
+    cs = _cspace(m, m.resolution)
+    xs, ys = cs.grid.centers()
+    xx, yy = np.meshgrid(xs, ys)
+    exact = _around_disc(xx, yy, m.goal, (4.0, 3.0), 0.8)
+    _, worst_plain = _errors(m, distance_field("fmm", m, cs, subdivide=1), exact)
+    _, worst_fine = _errors(m, distance_field("fmm", m, cs), exact)
+    assert worst_plain > 0.03 and worst_fine < 0.02
+
+
 def test_fmm_in_an_empty_room_is_euclidean():
     m = _room()
     cs = _cspace(m, m.resolution)
@@ -74,10 +85,11 @@ def _around_disc(px, py, g, c, rho):
     return np.where(blocked, wrap, straight)
 
 
-def test_fmm_around_a_disc_matches_the_analytic_geodesic():
-    # Fast marching is first order where the front runs along a staircase C-obstacle: at 5 cm
-    # cells the worst cell (just behind the disc) is off by 3.5 %, at 2 cm by 1.6 %.
-    m = _room([{"circle": {"center": [4.0, 3.0], "radius": 0.6}}], res=0.02)
+@pytest.mark.parametrize("res", [0.05, 0.02])
+def test_fmm_around_a_disc_matches_the_analytic_geodesic(res):
+    # 5 cm cells are marched on a 3x finer grid; without that the worst cell, just behind the
+    # disc, is off by 3.5 %
+    m = _room([{"circle": {"center": [4.0, 3.0], "radius": 0.6}}], res=res)
     cs = _cspace(m, m.resolution)
     field = distance_field("fmm", m, cs)
     xs, ys = cs.grid.centers()
