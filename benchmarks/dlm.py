@@ -83,9 +83,9 @@ def measure(name: str, arg: str) -> dict:
         cs = build_cspace(m, Grid.covering(m.bounds, res), m.object)
         xs, ys = cs.grid.centers()
         phi = np.hypot(xs[None, :] - m.goal[0], ys[:, None] - m.goal[1]) - 3 * res
-        phi = np.ma.MaskedArray(phi, ~cs.free)
-        s = _time(lambda: skfmm.distance(phi, dx=res, order=2), 3)
-        return {"seconds": s}
+        masked = np.ma.MaskedArray(phi, ~cs.free)
+        return {"seconds": _time(lambda: skfmm.distance(phi, dx=res, order=2), 3),
+                "masked_seconds": _time(lambda: skfmm.distance(masked, dx=res, order=2), 3)}
     if name == "build":  # the whole build_dlm
         planner, res, which = arg.split(":")
         mm = m if which == "warehouse" else large_warehouse(int(which))
@@ -161,9 +161,11 @@ def main() -> None:
     print("== warehouse, 1 cm: whole build_dlm (fmm) vs a bare scikit-fmm call on the same grid")
     bare = run("skfmm", "0.01")
     build = run("build", "fmm:0.01:warehouse")
-    print(f"  bare skfmm.distance (order 2): {bare['seconds'] * 1e3:.0f} ms")
+    print(f"  bare skfmm.distance, order 2, whole grid: {bare['seconds'] * 1e3:.0f} ms; "
+          f"masked by the C-space as build_dlm runs it: {bare['masked_seconds'] * 1e3:.0f} ms")
     print(f"  build_dlm ({build['cells']:,} cells): {build['seconds'] * 1e3:.0f} ms "
-          f"= {build['seconds'] / bare['seconds']:.2f}x the bare call; "
+          f"= {build['seconds'] / bare['seconds']:.2f}x the whole-grid call, "
+          f"{build['seconds'] / bare['masked_seconds']:.2f}x the masked call; "
           f"peak memory +{build['peak_mb']:.0f} MB")
     for planner in ("grid", "exact", "ompl"):
         try:

@@ -11,6 +11,7 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -99,16 +100,16 @@ class Footprint:
     def is_disc(self) -> bool:
         return self.kind == "disc"
 
-    @property
+    @cached_property
     def convex(self) -> bool:
         return self.is_disc or _is_convex(self.vertices)
 
-    @property
+    @cached_property
     def parts(self) -> tuple[np.ndarray, ...]:
         """Convex pieces of a polygon footprint (itself when convex)."""
         return (self.vertices,) if self.convex else _triangles(self.vertices)
 
-    @property
+    @cached_property
     def symmetry(self) -> float:
         """Smallest yaw period: 0 for a disc, pi for a centrally symmetric polygon, else 2 pi."""
         if self.is_disc:
@@ -117,7 +118,7 @@ class Footprint:
         flipped = {tuple(np.round(-p, 9)) for p in v}
         return math.pi if flipped == {tuple(np.round(p, 9)) for p in v} else 2 * math.pi
 
-    @property
+    @cached_property
     def inradius(self) -> float:
         """Distance from the origin to the nearest edge (the disc radius for a disc)."""
         if self.is_disc:
@@ -157,11 +158,11 @@ class Obstacle:
     def is_circle(self) -> bool:
         return self.kind == "circle"
 
-    @property
+    @cached_property
     def convex(self) -> bool:
         return self.is_circle or _is_convex(self.vertices)
 
-    @property
+    @cached_property
     def parts(self) -> tuple[np.ndarray, ...]:
         """Convex pieces of a polygon obstacle."""
         return (self.vertices,) if self.convex else _triangles(self.vertices)
