@@ -19,6 +19,7 @@ from .errors import (
     SamplingError,
 )
 from .maps import Footprint, Map, Obstacle, load_map, map_from_dict
+from .sampler import StartSampler
 
 __all__ = [
     "__version__",
@@ -30,6 +31,7 @@ __all__ = [
     "build_dlm",
     "DifficultyMap",
     "DlmOptions",
+    "StartSampler",
     "DlmkitError",
     "MapError",
     "ConfigError",

@@ -1,0 +1,159 @@
+"""The protocol every dlmkit curriculum follows, and the small helpers they share.
+
+A curriculum decides, episode by episode, which difficulty band ``[low, high)`` of a DLM layer
+the next start pose is drawn from, and learns from each episode's success. It is plain Python:
+no torch, gymnasium or pymunk, and no global random state.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any, Protocol, runtime_checkable
+
+from ..errors import CheckpointError, ConfigError
+
+__all__ = ["Band", "Curriculum", "LAYERS", "MODES", "linear_epsilon"]
+
+#: A difficulty band (low, high): start cells with ``low <= value < high`` (``high = 1`` closed).
+Band = tuple[float, float]
+
+#: The DLM layers a curriculum may ask the sampler for.
+LAYERS = ("total", "ddlm", "euclidean")
+#: How a band selects cells: by layer value (the paper) or by area quantile.
+MODES = ("value", "quantile")
+
+_STATE_VERSION = 1
+
+
+@runtime_checkable
+class Curriculum(Protocol):
+    """What a training loop (or :class:`dlmkit.envs.curriculum.CurriculumWrapper`) drives.
+
+    Call :meth:`band` once before each episode and :meth:`update` once after it; stop when
+    :attr:`done`. :attr:`layer` and :attr:`mode` say how the band is to be read by the sampler.
+
+    Attributes
+    ----------
+    layer : str
+        The DLM layer the bands refer to, one of :data:`LAYERS`.
+    mode : str
+        ``"value"`` or ``"quantile"``, see :class:`dlmkit.sampler.StartSampler`.
+    """
+
+    layer: str
+    mode: str
+
+    def band(self) -> Band:
+        """The band (low, high) for the next episode."""
+        ...
+
+    def update(self, success: bool, band: Band | None = None) -> None:
+        """Record the outcome of an episode; ``band`` is the band it was started in (default:
+        the last one handed out)."""
+        ...
+
+    @property
+    def done(self) -> bool:
+        """Training is over."""
+        ...
+
+    @property
+    def stage(self) -> int:
+        """The current stage (0-based)."""
+        ...
+
+    @property
+    def episode(self) -> int:
+        """Episodes recorded so far (every :meth:`update`, repeats included)."""
+        ...
+
+    def exploration(self) -> float:
+        """The ε of ε-greedy for the next episode, where the curriculum owns the schedule."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to resume exactly, as JSON-serialisable plain data."""
+        ...
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restore the state saved by :meth:`state_dict` of a curriculum with the same settings."""
+        ...
+
+
+def linear_epsilon(k: int, period: int, start: float, end: float) -> float:
+    """ε after ``k`` episodes of a linear decay from ``start`` to ``end`` over ``period`` episodes:
+    ``start`` at k = 0, ``end`` at k = period - 1 and after.
+
+    Examples
+    --------
+    >>> [round(linear_epsilon(k, 4, 1.0, 0.1), 2) for k in range(5)]
+    [1.0, 0.7, 0.4, 0.1, 0.1]
+    """
+    if period <= 1:
+        return end
+    t = min(k, period - 1) / (period - 1)
+    return start + (end - start) * t
+
+
+def check_choice(value: str, choices: tuple[str, ...], name: str) -> str:
+    if value not in choices:
+        raise ConfigError(f"{name}: unknown value {value!r}; choose one of {', '.join(choices)}")
+    return value
+
+
+def check_int(value: Any, name: str, *, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f"{name}: must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def check_fraction(value: Any, name: str, *, open_low: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{name}: must be a number in [0, 1], got {value!r}")
+    v = float(value)
+    if not (0.0 < v <= 1.0 if open_low else 0.0 <= v <= 1.0):
+        raise ConfigError(f"{name}: must be in {'(0' if open_low else '[0'}, 1], got {value!r}")
+    return v
+
+
+def check_epsilon(eps: Any) -> tuple[float, float]:
+    if not (isinstance(eps, (tuple, list)) and len(eps) == 2):
+        raise ConfigError(f"epsilon: expected (start, end), got {eps!r}")
+    return check_fraction(eps[0], "epsilon[0]"), check_fraction(eps[1], "epsilon[1]")
+
+
+def pack_state(kind: str, config: Mapping[str, Any], **state: Any) -> dict[str, Any]:
+    """The common envelope of every ``state_dict``: type, version, settings, then the state."""
+    return {"type": kind, "version": _STATE_VERSION, "config": dict(config), **state}
+
+
+def unpack_state(state: Mapping[str, Any], kind: str, config: Mapping[str, Any]) -> Mapping:
+    """Check that ``state`` was saved by a ``kind`` curriculum with these settings.
+
+    Raises
+    ------
+    CheckpointError
+        On another type, version, or settings: resuming would silently change the schedule.
+    """
+    if not isinstance(state, Mapping) or state.get("type") != kind:
+        got = state.get("type") if isinstance(state, Mapping) else type(state).__name__
+        raise CheckpointError(f"curriculum state: saved by {got!r}, cannot load into {kind}")
+    if state.get("version") != _STATE_VERSION:
+        raise CheckpointError(f"curriculum state: version {state.get('version')!r}, this dlmkit "
+                              f"reads {_STATE_VERSION}")
+    saved = _plain(state.get("config", {}))
+    if saved != _plain(config):
+        diff = sorted(k for k in set(saved) | set(config) if saved.get(k) != _plain(config).get(k))
+        raise CheckpointError(f"curriculum state: settings differ in {', '.join(diff)}; build the "
+                              f"curriculum with the saved settings {saved}")
+    return state
+
+
+def _plain(x: Any) -> Any:
+    """Tuples and lists compare equal after a JSON round trip."""
+    if isinstance(x, Mapping):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    return x

@@ -1,0 +1,88 @@
+"""Named curricula: the paper's Table 4 (NC, UU1 … CCD3, PP1, PP2) and dlmkit's own (GS).
+
+Manual names are partition + lengths: U / CV / CC (uniform, convex, concave region partition,
+eq. 12) followed by U1, U2 (uniform lengths), I1–I3 (increasing), D1–D3 (decreasing).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..errors import ConfigError
+from .adaptive import AdaptiveCurriculum
+from .base import Curriculum
+from .goodstarts import GoodStartsCurriculum
+from .manual import ManualCurriculum, NoCurriculum
+
+__all__ = ["PARTITION_CODES", "LENGTH_CODES", "preset", "preset_names"]
+
+#: Table 4, "Region partition" column.
+PARTITION_CODES: dict[str, str] = {"U": "uniform", "CV": "convex", "CC": "concave"}
+
+#: Table 4, "Episode Type / Length" columns.
+LENGTH_CODES: dict[str, tuple[int, ...]] = {
+    "U1": (500, 500),
+    "U2": (250, 250, 250, 250),
+    "I1": (300, 700),
+    "I2": (50, 150, 300, 500),
+    "I3": (100, 200, 300, 400),
+    "D1": (700, 300),
+    "D2": (500, 300, 150, 50),
+    "D3": (400, 300, 200, 100),
+}
+
+# The paper's training budget for every fixed schedule, and its ε unit (N_unit = 500).
+_EPISODES = 1000
+_N_UNIT = 500
+
+
+def preset_names() -> list[str]:
+    """All preset names, in the order of Table 4, then dlmkit's own."""
+    manual = [p + code for p in PARTITION_CODES for code in LENGTH_CODES]
+    return ["NC", *manual, "PP1", "PP2", "GS"]
+
+
+def preset(name: str, **overrides: Any) -> Curriculum:
+    """The curriculum of a Table 4 row (or dlmkit's ``GS``), built afresh.
+
+    Parameters
+    ----------
+    name : str
+        ``NC``, ``UU1`` … ``CCD3``, ``PP1``, ``PP2`` or ``GS``.
+    **overrides
+        Keyword arguments passed on to the curriculum's constructor (e.g. ``seed`` for ``GS``,
+        ``max_episodes`` for ``PP2``).
+
+    Notes
+    -----
+    ``NC`` decays ε over each 500 episodes, the same schedule as PP1 when no stage repeats;
+    manual presets restart ε with every stage. ``GS`` is :class:`GoodStartsCurriculum` with a
+    budget of 1000 episodes, for comparison with Table 4.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name (the message lists the valid ones).
+
+    Examples
+    --------
+    >>> c = preset("CVI2")
+    >>> c.lengths, [round(b, 4) for b in c.bounds], c.layer
+    ((50, 150, 300, 500), [0.0, 0.0625, 0.25, 0.5625, 1.0], 'euclidean')
+    >>> preset("PP2").p_success
+    0.9
+    """
+    key = name.strip().upper() if isinstance(name, str) else name
+    if key == "NC":
+        return NoCurriculum(**{"episodes": _EPISODES, "epsilon_period": _N_UNIT, **overrides})
+    if key in ("PP1", "PP2"):
+        p = 0.8 if key == "PP1" else 0.9
+        return AdaptiveCurriculum(**{"p_success": p, "n_unit": _N_UNIT, "n_c": 30, "regions": 2,
+                                     **overrides})
+    if key == "GS":
+        return GoodStartsCurriculum(**{"max_episodes": _EPISODES, **overrides})
+    for code, partition in PARTITION_CODES.items():
+        if isinstance(key, str) and key.startswith(code) and key[len(code):] in LENGTH_CODES:
+            return ManualCurriculum(LENGTH_CODES[key[len(code):]], partition, **overrides)
+    raise ConfigError(f"curriculum: unknown preset {name!r}; choose one of "
+                      f"{', '.join(preset_names())}")
