@@ -239,14 +239,14 @@ def build_dlm(m: Map, progress: bool = False, **options: Any) -> DifficultyMap:
     Examples
     --------
     >>> from dlmkit.maps import map_from_dict
-    >>> m = map_from_dict({"resolution": 0.5, "boundary": {"rect": [0, 0, 4, 2]},
-    ...                    "goal": [3.25, 1.0], "object": {"radius": 0.2}})
+    >>> m = map_from_dict({"resolution": 0.5, "boundary": {"rect": [0, 0, 2, 2]},
+    ...                    "goal": [1.75, 1.0], "object": {"radius": 0.2}})
     >>> dlm = build_dlm(m, wall_band=0.0)
     >>> dlm.total.round(1)
-    array([[1. , 0.7, 0.5, 0.2],
-           [1. , 0.7, 0.3, 0. ],
-           [1. , 0.7, 0.3, 0. ],
-           [1. , 0.7, 0.5, 0.2]])
+    array([[1. , 0.7, 0.5, 0.4],
+           [0.9, 0.6, 0.3, 0.1],
+           [0.9, 0.6, 0.3, 0.1],
+           [1. , 0.7, 0.5, 0.4]])
     """
     known = {f.name for f in dataclasses.fields(DlmOptions)}
     unknown = sorted(set(options) - known)
