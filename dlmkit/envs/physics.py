@@ -1,0 +1,398 @@
+"""The pymunk scene of the pusher env: static walls and obstacles, a driven disc robot, a pushed
+object that slides with Coulomb floor friction.
+
+Units are metres, kilograms and seconds. The scene is built once; a new episode teleports the
+two bodies (:meth:`PushScene.place`), which is about ten times cheaper than rebuilding the space.
+
+Why it is built the way it is (measurements in ``shared/notes/pymunk-pushing.md``):
+
+* ``collision_slop`` defaults to 0.1, a value for pixel units; in metres it lets bodies sink
+  15 cm into walls, so it is set to a few millimetres.
+* Floor friction is four velocity-only pivot joints (``max_bias = 0``) between the object and the
+  static body, one at the centroid of each quadrant of the footprint, each capped at its share of
+  mu m g. Together they act like sliding friction spread over the footprint: the object stops
+  when it is not pushed and an off-centre push turns it. One pivot plus one gear joint caps force
+  and torque separately and hardly turns a pushed box; ``space.damping`` either freezes the box
+  or lets it coast.
+* The robot is a dynamic disc dragged by a kinematic control body through a pivot and a gear
+  joint (as in pymunk's tank example). Contacts are hard constraints and the drive is capped, so
+  the robot stops at walls and obstacles instead of being pushed through them, as happens when
+  its velocity is set directly.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+import shapely
+from shapely.geometry import Polygon, box
+
+from ..maps import Footprint, Map
+
+__all__ = [
+    "PhysicsConfig", "PushScene", "friction_points", "convex_pieces", "wall_pieces", "GRAVITY",
+]
+
+GRAVITY = 9.81
+
+# Collision types: the handlers count contacts of the moving bodies with static geometry, and of
+# the robot with the object, without touching every contact pair.
+_ROBOT, _OBJECT, _STATIC = 1, 2, 3
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """Settings of the pymunk scene.
+
+    Parameters
+    ----------
+    substeps : int
+        Physics steps per control period; at least 5 keeps wall overlap to millimetres.
+    floor_friction : float
+        Coulomb coefficient between the pushed object and the floor.
+    contact_friction : float
+        Coulomb coefficient of every contact between bodies (robot, object, walls, obstacles).
+    collision_slop : float
+        Overlap in metres that pymunk tolerates before it pushes shapes apart.
+    contact_correction : float
+        Fraction of an overlap (beyond the slop) that contacts remove per physics step.
+        pymunk's default is about 0.06 at 100 Hz; 0.2 halves the worst overlaps of a light
+        object squeezed between the robot and a wall.
+    iterations : int
+        Solver iterations per physics step.
+    drive_force : float
+        Cap of the robot's drive force in newtons (the pivot to the control body).
+    drive_torque : float
+        Cap of the robot's drive torque in newton-metres (the gear to the control body).
+    friction_points : int
+        1 (centre only) or 4 (quadrant centroids) pivot joints for the floor friction.
+    max_travel : float
+        Metres a point of the object may move in one physics step. A control period that
+        starts with the object faster than that (a spinning object after an off-centre hit) is
+        cut into more substeps, up to ``max_refine`` times as many, so that a fast corner does
+        not sink into a wall before its contact is found (pymunk has no continuous collision
+        detection). ``inf`` turns this off.
+    max_refine : int
+        Most extra substeps, as a multiple of ``substeps``.
+    """
+
+    substeps: int = 10
+    floor_friction: float = 0.5
+    contact_friction: float = 0.5
+    collision_slop: float = 0.002
+    contact_correction: float = 0.2
+    iterations: int = 10
+    drive_force: float = 10.0
+    drive_torque: float = 2.0
+    friction_points: int = 4
+    max_travel: float = 0.004
+    max_refine: int = 4
+
+    def __post_init__(self) -> None:
+        from ..errors import ConfigError
+
+        if int(self.substeps) != self.substeps or self.substeps < 1:
+            raise ConfigError(f"substeps: must be a positive integer, got {self.substeps!r}; "
+                              "use 10")
+        if not self.max_travel > 0 or int(self.max_refine) != self.max_refine or \
+                self.max_refine < 1:
+            raise ConfigError(f"max_travel, max_refine: need max_travel > 0 and an integer "
+                              f"max_refine >= 1, got {self.max_travel!r}, {self.max_refine!r}")
+        if self.friction_points not in (1, 4):
+            raise ConfigError(f"friction_points: must be 1 or 4, got {self.friction_points!r}")
+        if not 0 < self.contact_correction < 1:
+            raise ConfigError(f"contact_correction: must lie in (0, 1), got "
+                              f"{self.contact_correction!r}")
+        for name in ("floor_friction", "contact_friction", "collision_slop", "drive_force",
+                     "drive_torque"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ConfigError(f"{name}: must be a finite number >= 0, got {value!r}")
+
+
+def friction_points(fp: Footprint, count: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """Where the floor friction acts on a footprint, and each point's share of the weight.
+
+    The footprint (in its own frame) is cut into the four quadrants around its centroid; each
+    piece contributes its centroid and its area fraction. ``count = 1`` gives the centroid alone.
+
+    Returns
+    -------
+    points : ndarray of shape (K, 2)
+    weights : ndarray of shape (K,)
+        Summing to 1.
+
+    Examples
+    --------
+    >>> p, w = friction_points(Footprint.rect((2.0, 1.0)))
+    >>> sorted(map(tuple, p.round(3).tolist())), w.tolist()
+    ([(-0.5, -0.25), (-0.5, 0.25), (0.5, -0.25), (0.5, 0.25)], [0.25, 0.25, 0.25, 0.25])
+    """
+    geom = fp.geometry()
+    c = geom.centroid
+    if count == 1:
+        return np.array([[c.x, c.y]]), np.ones(1)
+    x0, y0, x1, y1 = geom.bounds
+    pts, areas = [], []
+    for qx0, qx1 in ((x0 - 1, c.x), (c.x, x1 + 1)):
+        for qy0, qy1 in ((y0 - 1, c.y), (c.y, y1 + 1)):
+            piece = geom.intersection(box(qx0, qy0, qx1, qy1))
+            if piece.area > 1e-12:
+                pc = piece.centroid
+                pts.append((pc.x, pc.y))
+                areas.append(piece.area)
+    a = np.asarray(areas)
+    return np.asarray(pts), a / a.sum()
+
+
+def convex_pieces(parts: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Merge the triangles of a polygon into fewer convex pieces (greedy Hertel-Mehlhorn).
+
+    Thin triangles are what a body can be pushed through: a piece's contact normal flips once
+    it is overlapped by more than half its width. Merging neighbours while the union stays
+    convex gives fatter pieces (two for a T instead of six) and fewer shapes to collide.
+
+    Examples
+    --------
+    >>> t = Footprint.polygon([[-0.1, -0.3], [0.1, -0.3], [0.1, 0.1], [0.45, 0.1], [0.45, 0.3],
+    ...                        [-0.45, 0.3], [-0.45, 0.1], [-0.1, 0.1]])
+    >>> len(t.parts) > 2, len(convex_pieces(t.parts))
+    (True, 2)
+    """
+    polys = [Polygon(p) for p in parts]
+    merged = True
+    while merged and len(polys) > 1:
+        merged = False
+        pairs = [(i, j) for i in range(len(polys)) for j in range(i + 1, len(polys))]
+        for i, j in pairs:
+            if polys[i].intersection(polys[j]).length <= 1e-9:
+                continue  # no common edge
+            u = shapely.union(polys[i], polys[j]).simplify(1e-9)
+            if u.geom_type == "Polygon" and u.convex_hull.area - u.area <= 1e-9 * u.area:
+                polys[i] = u
+                del polys[j]
+                merged = True
+                break
+    return [_ccw(np.asarray(p.exterior.coords)[:-1]) for p in polys]
+
+
+def _ccw(v: np.ndarray) -> np.ndarray:
+    x, y = v[:, 0], v[:, 1]
+    return v if np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y) > 0 else v[::-1].copy()
+
+
+def _pieces_of(geom) -> list[np.ndarray]:
+    """Convex pieces of a shapely (multi)polygon: itself when convex, else merged triangles."""
+    out: list[np.ndarray] = []
+    for g in getattr(geom, "geoms", [geom]):
+        if g.geom_type != "Polygon" or g.area < 1e-12:
+            continue
+        g = g.simplify(1e-9)
+        if g.convex_hull.area - g.area <= 1e-9 * g.area and not g.interiors:
+            out.append(_ccw(np.asarray(g.exterior.coords)[:-1]))
+        else:
+            tris = shapely.constrained_delaunay_triangles(g)
+            out += convex_pieces([np.asarray(t.exterior.coords)[:3] for t in tris.geoms])
+    return out
+
+
+def wall_pieces(boundary: np.ndarray, thickness: float = 1.0) -> list[np.ndarray]:
+    """The outer wall as solid convex pieces of the given thickness outside the boundary.
+
+    A slab per edge, plus a wedge at each convex corner, each cut by the room so that a slab
+    never reaches into another part of a non-convex room. Solid walls, unlike zero-thickness
+    segments, have no far side for a squeezed body to be pushed out of.
+    """
+    room = Polygon(boundary)
+    n = len(boundary)
+    normals = []
+    for i in range(n):
+        (ax, ay), (bx, by) = boundary[i], boundary[(i + 1) % n]
+        length = math.hypot(bx - ax, by - ay)
+        normals.append(np.array([by - ay, ax - bx]) / length)  # outward: the room is on the left
+    shapes = []
+    for i in range(n):
+        a, b, nrm = boundary[i], boundary[(i + 1) % n], normals[i]
+        shapes.append(Polygon([a, b, b + thickness * nrm, a + thickness * nrm]))
+        prev = normals[i - 1]
+        if prev[0] * nrm[1] - prev[1] * nrm[0] > 0:  # a convex corner of the room
+            shapes.append(Polygon([a, a + thickness * prev, a + thickness * nrm]))
+    pieces = []
+    for sh in shapes:
+        pieces += _pieces_of(sh.difference(room) if sh.intersects(room) else sh)
+    return pieces
+
+
+class PushScene:
+    """A pymunk space holding one map's walls and obstacles, the robot and the object.
+
+    Parameters
+    ----------
+    m : Map
+    config : PhysicsConfig
+    control_period : float
+        Seconds per :meth:`drive` call (one env step).
+
+    Attributes
+    ----------
+    space : pymunk.Space
+    robot, object : pymunk.Body
+        ``robot.position`` is the disc centre; ``object.position`` is the origin of the object's
+        footprint frame (its pose in the map), which need not be its centre of mass.
+    robot_contacts, object_contacts, push_contacts : int
+        Shape pairs touching now: robot - static geometry, object - static geometry,
+        robot - object.
+    """
+
+    def __init__(self, m: Map, config: PhysicsConfig, control_period: float):
+        self.map = m
+        self.config = config
+        self.dt = control_period / config.substeps
+        self.substeps = int(config.substeps)
+        self.period = float(control_period)
+        self._travel = float(config.max_travel)
+        self._most = int(config.substeps * config.max_refine)
+        space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        space.damping = 1.0  # no global damping: the floor friction joints do that job
+        space.collision_slop = config.collision_slop
+        space.collision_bias = (1.0 - config.contact_correction) ** (1.0 / self.dt)
+        space.iterations = config.iterations
+        self.space = space
+        # Every contact pair gets contact_friction: pymunk multiplies the two shapes' values.
+        mu = math.sqrt(config.contact_friction)
+
+        static = space.static_body
+        thickness = max(1.0, 2.0 * max(m.robot.radius, m.object.radius))
+        statics: list[pymunk.Shape] = [pymunk.Poly(static, [tuple(p) for p in piece])
+                                       for piece in wall_pieces(m.boundary, thickness)]
+        for o in m.obstacles:
+            if o.is_circle:
+                statics.append(pymunk.Circle(static, o.radius, o.center))
+            else:
+                statics += [pymunk.Poly(static, [tuple(p) for p in piece])
+                            for piece in convex_pieces(o.parts)]
+        for s in statics:
+            s.friction, s.elasticity, s.collision_type = mu, 0.0, _STATIC
+        space.add(*statics)
+
+        # Robot: a dynamic disc dragged by a kinematic control body.
+        self.robot = pymunk.Body()
+        rshape = pymunk.Circle(self.robot, m.robot.radius)
+        rshape.mass, rshape.friction, rshape.elasticity = m.robot_mass, mu, 0.0
+        rshape.collision_type = _ROBOT
+        self.control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        pivot = pymunk.PivotJoint(self.control, self.robot, (0.0, 0.0), (0.0, 0.0))
+        pivot.max_bias, pivot.max_force = 0.0, config.drive_force  # follow velocity, not position
+        gear = pymunk.GearJoint(self.control, self.robot, 0.0, 1.0)
+        gear.max_bias, gear.max_force = 0.0, config.drive_torque
+        space.add(self.robot, rshape, self.control, pivot, gear)
+
+        # Object: its shapes carry the mass, so pymunk finds the centre of mass and the moment.
+        self.object = pymunk.Body()
+        fp = m.object
+        if fp.is_disc:
+            oshapes = [pymunk.Circle(self.object, fp.radius)]
+            shares = [1.0]
+        else:
+            parts = convex_pieces(fp.parts)
+            areas = np.array([Polygon(p).area for p in parts])
+            oshapes = [pymunk.Poly(self.object, [tuple(v) for v in p]) for p in parts]
+            shares = (areas / areas.sum()).tolist()
+        for s, share in zip(oshapes, shares, strict=True):
+            s.mass, s.friction, s.elasticity = m.object_mass * share, mu, 0.0
+            s.collision_type = _OBJECT
+        space.add(self.object, *oshapes)
+        # Farthest a footprint point lies from the centre of mass: bounds its speed below.
+        self._reach = fp.radius + float(self.object.center_of_gravity.length)
+        points, weights = friction_points(fp, config.friction_points)
+        weight = m.object_mass * GRAVITY * config.floor_friction
+        for p, w in zip(points, weights, strict=True):
+            j = pymunk.PivotJoint(space.static_body, self.object, (0.0, 0.0), tuple(p))
+            j.max_bias, j.max_force = 0.0, weight * float(w)  # velocity-only, capped at mu N
+            space.add(j)
+
+        # begin/separate counters cost a few per cent; shape queries per step cost 25-50 %.
+        self.robot_contacts = self.object_contacts = self.push_contacts = 0
+        self._robot_hit = self._object_hit = self._touched = False
+        space.on_collision(_ROBOT, _STATIC, begin=self._begin_robot, separate=self._end_robot)
+        space.on_collision(_OBJECT, _STATIC, begin=self._begin_object, separate=self._end_object)
+        space.on_collision(_ROBOT, _OBJECT, begin=self._begin_push, separate=self._end_push)
+
+    # The handlers only count; pymunk still resolves every contact as usual.
+    def _begin_robot(self, arbiter, space, data) -> None:
+        self.robot_contacts += 1
+        self._robot_hit = True
+
+    def _end_robot(self, arbiter, space, data) -> None:
+        self.robot_contacts -= 1
+
+    def _begin_object(self, arbiter, space, data) -> None:
+        self.object_contacts += 1
+        self._object_hit = True
+
+    def _end_object(self, arbiter, space, data) -> None:
+        self.object_contacts -= 1
+
+    def _begin_push(self, arbiter, space, data) -> None:
+        self.push_contacts += 1
+        self._touched = True
+
+    def _end_push(self, arbiter, space, data) -> None:
+        self.push_contacts -= 1
+
+    def place(self, robot_pose, object_pose) -> None:
+        """Teleport both bodies to poses (x, y, yaw), at rest."""
+        for body, (x, y, yaw) in ((self.robot, robot_pose), (self.object, object_pose)):
+            # Angle first: pymunk turns a body about its centre of mass, which would move the
+            # footprint's origin away from (x, y) if the position were set first.
+            body.angle = float(yaw)
+            body.position = (float(x), float(y))
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+        self.control.position = self.robot.position
+        self.control.velocity = (0.0, 0.0)
+        self.control.angular_velocity = 0.0
+        # Old contacts end (and are counted out) on the next step; they must not count as
+        # contacts of the new episode.
+        self._fresh = True
+
+    def drive(self, v: float, omega: float) -> tuple[bool, bool, bool]:
+        """Run one control period with forward speed ``v`` (m/s) and turn rate ``omega`` (rad/s).
+
+        Returns
+        -------
+        robot_hit, object_hit : bool
+            The robot, the object touched a wall or an obstacle during the period.
+        touching : bool
+            The robot touched the object during the period.
+        """
+        fresh = self._fresh
+        self._fresh = False
+        # Contacts that last from the previous period fire no begin(): count them here.
+        self._robot_hit = self.robot_contacts > 0 and not fresh
+        self._object_hit = self.object_contacts > 0 and not fresh
+        self._touched = self.push_contacts > 0 and not fresh
+        robot, control, step = self.robot, self.control, self.space.step
+        n, dt = self.substeps, self.dt
+        ob = self.object
+        vx, vy = ob.velocity
+        speed = math.hypot(vx, vy) + abs(ob.angular_velocity) * self._reach
+        if speed * dt > self._travel:
+            n = min(self._most, math.ceil(speed * self.period / self._travel))
+            dt = self.period / n
+        control.angular_velocity = omega
+        cos, sin = math.cos, math.sin
+        for _ in range(n):
+            a = robot.angle
+            control.velocity = (v * cos(a), v * sin(a))
+            step(dt)
+        return (self._robot_hit or self.robot_contacts > 0,
+                self._object_hit or self.object_contacts > 0,
+                self._touched or self.push_contacts > 0)
+
+    _fresh = True
