@@ -37,6 +37,15 @@ def large_warehouse(shelves: int = 400, resolution: float = 0.05):
 
 
 def _rss_mb() -> float:
+    """Peak resident memory of this process (MB). VmHWM belongs to the address space that exec
+    made, unlike ru_maxrss, which a child inherits from the parent that forked it."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
