@@ -22,6 +22,7 @@ from shapely.geometry import Point, Polygon
 from .errors import MapError
 
 __all__ = [
+    "WAREHOUSE",
     "Footprint",
     "Obstacle",
     "Map",
@@ -30,6 +31,9 @@ __all__ = [
     "rect_vertices",
     "occupancy_from_ros",
 ]
+
+#: The paper's warehouse (Table 2, Fig. 5), shipped with the package.
+WAREHOUSE = Path(__file__).resolve().parent / "data" / "warehouse.yaml"
 
 _CIRCLE_SEGMENTS = 64  # polygon sides used where a circle must become a polygon (shapely only)
 

@@ -9,7 +9,7 @@ import pytest
 from dlmkit.maps import load_map, map_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
-WAREHOUSE = ROOT / "examples" / "maps" / "warehouse.yaml"
+WAREHOUSE = ROOT / "examples" / "maps" / "warehouse.yaml"  # a link to dlmkit/data/warehouse.yaml
 
 
 @pytest.fixture(scope="session")

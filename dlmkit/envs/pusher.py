@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from ..collision import CollisionChecker
 from ..errors import ConfigError, SamplingError
-from ..maps import Map, load_map, map_from_dict
+from ..maps import WAREHOUSE, Map, load_map
 from .physics import PhysicsConfig, PushScene
 
 __all__ = ["PusherEnv", "ACTIONS", "WAREHOUSE", "warehouse_map", "OBJECT_STARTS", "ROBOT_STARTS"]
@@ -23,20 +23,6 @@ ACTIONS: tuple[tuple[str, int, int], ...] = (
     ("F", 1, 0), ("B", -1, 0), ("FL", 1, 1), ("FR", 1, -1), ("BL", -1, 1), ("BR", -1, -1))
 
 #: The paper's warehouse (Table 2, Fig. 5), as a map dict; see ``examples/maps/warehouse.yaml``.
-WAREHOUSE: dict[str, Any] = {
-    "version": 1,
-    "name": "warehouse",
-    "resolution": 0.05,
-    "boundary": {"rect": [-0.5, -3.75, 5.5, 3.75]},
-    "obstacles": [
-        {"rect": {"center": [4.25, 1.65], "size": [1.13, 0.54], "angle_deg": 0}},
-        {"rect": {"center": [4.6, -1.55], "size": [1.00, 0.56], "angle_deg": 0}},
-        {"circle": {"center": [0.7, -0.05], "radius": 0.38}},
-    ],
-    "goal": [5.0, 0.0],
-    "robot": {"radius": 0.15, "mass": 1.8},
-    "object": {"rect": {"size": [1.2, 0.8]}, "mass": 0.1},
-}
 
 OBJECT_STARTS = ("dlm", "free")
 ROBOT_STARTS = ("near", "behind", "uniform")
@@ -55,7 +41,7 @@ _dlms: dict[int, tuple[Map, Any]] = {}
 def warehouse_map() -> Map:
     """The paper's warehouse as a :class:`~dlmkit.maps.Map` (built once per process)."""
     if "<warehouse>" not in _maps:
-        _maps["<warehouse>"] = map_from_dict(WAREHOUSE, source="<warehouse>")
+        _maps["<warehouse>"] = load_map(WAREHOUSE)
     return _maps["<warehouse>"]
 
 
