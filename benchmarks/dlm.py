@@ -31,9 +31,16 @@ def large_warehouse(shelves: int = 400, resolution: float = 0.05):
     for k in range(shelves):
         i, j = divmod(k, rows) if shelves < 400 else (k % cols, k // cols)
         obstacles.append({"rect": {"center": [2.5 + 5.0 * i, 1.5 + 3.0 * j], "size": [3.0, 1.0]}})
-    return map_from_dict({"name": f"large{shelves}", "resolution": resolution,
-                          "boundary": {"rect": [0, 0, 100, 60]}, "obstacles": obstacles,
-                          "goal": [97.5, 30.0], "object": {"rect": {"size": [1.2, 0.8]}}})
+    return map_from_dict(
+        {
+            "name": f"large{shelves}",
+            "resolution": resolution,
+            "boundary": {"rect": [0, 0, 100, 60]},
+            "obstacles": obstacles,
+            "goal": [97.5, 30.0],
+            "object": {"rect": {"size": [1.2, 0.8]}},
+        }
+    )
 
 
 def _rss_mb() -> float:
@@ -93,8 +100,10 @@ def measure(name: str, arg: str) -> dict:
         xs, ys = cs.grid.centers()
         phi = np.hypot(xs[None, :] - m.goal[0], ys[:, None] - m.goal[1]) - 3 * res
         masked = np.ma.MaskedArray(phi, ~cs.free)
-        return {"seconds": _time(lambda: skfmm.distance(phi, dx=res, order=2), 3),
-                "masked_seconds": _time(lambda: skfmm.distance(masked, dx=res, order=2), 3)}
+        return {
+            "seconds": _time(lambda: skfmm.distance(phi, dx=res, order=2), 3),
+            "masked_seconds": _time(lambda: skfmm.distance(masked, dx=res, order=2), 3),
+        }
     if name == "build":  # the whole build_dlm
         planner, res, which = arg.split(":")
         mm = m if which == "warehouse" else large_warehouse(int(which))
@@ -102,9 +111,12 @@ def measure(name: str, arg: str) -> dict:
         repeat = 3 if which == "warehouse" else 1
         s = _time(lambda: build_dlm(mm, resolution=float(res), planner=planner), repeat)
         d = build_dlm(mm, resolution=float(res), planner=planner) if repeat > 1 else None
-        return {"seconds": s, "peak_mb": _rss_mb() - base,
-                "cells": int(np.prod(Grid.covering(mm.bounds, float(res)).shape)),
-                "valid": int(d.valid.sum()) if d is not None else None}
+        return {
+            "seconds": s,
+            "peak_mb": _rss_mb() - base,
+            "cells": int(np.prod(Grid.covering(mm.bounds, float(res)).shape)),
+            "valid": int(d.valid.sum()) if d is not None else None,
+        }
     raise ValueError(name)
 
 
@@ -123,14 +135,23 @@ def accuracy() -> None:
     disc = [{"circle": {"center": [4.0, 3.0], "radius": 0.6}}]
     for label, obstacles in (("empty room", []), ("disc obstacle", disc)):
         for res in (0.05, 0.02, 0.01):
-            m = map_from_dict({"resolution": res, "boundary": {"rect": [0, 0, 8, 6]},
-                               "goal": [6.5, 3.0], "obstacles": obstacles,
-                               "object": {"circle": {"radius": 0.2}}})
+            m = map_from_dict(
+                {
+                    "resolution": res,
+                    "boundary": {"rect": [0, 0, 8, 6]},
+                    "goal": [6.5, 3.0],
+                    "obstacles": obstacles,
+                    "object": {"circle": {"radius": 0.2}},
+                }
+            )
             cs = build_cspace(m, Grid.covering(m.bounds, res), m.object)
             xs, ys = cs.grid.centers()
             xx, yy = np.meshgrid(xs, ys)
-            exact = (_around_disc(xx, yy, m.goal, (4.0, 3.0), 0.8) if obstacles
-                     else np.hypot(xx - 6.5, yy - 3.0))
+            exact = (
+                _around_disc(xx, yy, m.goal, (4.0, 3.0), 0.8)
+                if obstacles
+                else np.hypot(xx - 6.5, yy - 3.0)
+            )
             parts = []
             for planner in ("fmm", "grid"):
                 field = distance_field(planner, m, cs)
@@ -141,8 +162,13 @@ def accuracy() -> None:
 
 
 def run(name: str, arg: str) -> dict:
-    out = subprocess.run([sys.executable, __file__, "--one", name, arg], capture_output=True,
-                         text=True, check=True, timeout=1800)
+    out = subprocess.run(
+        [sys.executable, __file__, "--one", name, arg],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=1800,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -161,21 +187,29 @@ def main() -> None:
     astar = run("astar", "0.05")
     grid = run("ddlm", "grid:0.05")
     fmm5 = run("ddlm", "fmm:0.05")
-    print(f"  per-cell A* ({astar['cells']} cells, timed on {astar['sampled']}, extrapolated): "
-          f"{astar['seconds']:.1f} s")
+    print(
+        f"  per-cell A* ({astar['cells']} cells, timed on {astar['sampled']}, extrapolated): "
+        f"{astar['seconds']:.1f} s"
+    )
     for label, r in (("grid Dijkstra", grid), ("fmm", fmm5)):
-        print(f"  {label:<14} {r['seconds'] * 1e3:6.1f} ms  -> "
-              f"{astar['seconds'] / r['seconds']:.0f}x faster than per-cell A*")
+        print(
+            f"  {label:<14} {r['seconds'] * 1e3:6.1f} ms  -> "
+            f"{astar['seconds'] / r['seconds']:.0f}x faster than per-cell A*"
+        )
 
     print("== warehouse, 1 cm: whole build_dlm (fmm) vs a bare scikit-fmm call on the same grid")
     bare = run("skfmm", "0.01")
     build = run("build", "fmm:0.01:warehouse")
-    print(f"  bare skfmm.distance, order 2, whole grid: {bare['seconds'] * 1e3:.0f} ms; "
-          f"masked by the C-space as build_dlm runs it: {bare['masked_seconds'] * 1e3:.0f} ms")
-    print(f"  build_dlm ({build['cells']:,} cells): {build['seconds'] * 1e3:.0f} ms "
-          f"= {build['seconds'] / bare['seconds']:.2f}x the whole-grid call, "
-          f"{build['seconds'] / bare['masked_seconds']:.2f}x the masked call; "
-          f"peak memory +{build['peak_mb']:.0f} MB")
+    print(
+        f"  bare skfmm.distance, order 2, whole grid: {bare['seconds'] * 1e3:.0f} ms; "
+        f"masked by the C-space as build_dlm runs it: {bare['masked_seconds'] * 1e3:.0f} ms"
+    )
+    print(
+        f"  build_dlm ({build['cells']:,} cells): {build['seconds'] * 1e3:.0f} ms "
+        f"= {build['seconds'] / bare['seconds']:.2f}x the whole-grid call, "
+        f"{build['seconds'] / bare['masked_seconds']:.2f}x the masked call; "
+        f"peak memory +{build['peak_mb']:.0f} MB"
+    )
     for planner in ("grid", "exact", "ompl"):
         try:
             r = run("build", f"{planner}:0.05:warehouse")
@@ -193,8 +227,10 @@ def main() -> None:
     print("== large warehouse 100 m x 60 m, 400 shelves")
     for res in (0.2, 0.1, 0.05):
         r = run("build", f"fmm:{res}:400")
-        print(f"  {res:>4} m: {r['cells']:>9,} cells  {r['seconds']:6.2f} s  "
-              f"peak +{r['peak_mb']:.0f} MB")
+        print(
+            f"  {res:>4} m: {r['cells']:>9,} cells  {r['seconds']:6.2f} s  "
+            f"peak +{r['peak_mb']:.0f} MB"
+        )
     print("  obstacle count at 0.1 m:")
     for n in (100, 200, 400):
         r = run("build", f"fmm:0.1:{n}")

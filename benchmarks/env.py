@@ -102,8 +102,12 @@ def real_pusht_in_process():
 
 
 def real_pusht_subprocess(python: str, steps: int, repeats: int):
-    r = subprocess.run([python, "-c", PUSHT_CHILD, str(steps), str(repeats)],
-                       capture_output=True, text=True, timeout=1800)
+    r = subprocess.run(
+        [python, "-c", PUSHT_CHILD, str(steps), str(repeats)],
+        capture_output=True,
+        text=True,
+        timeout=1800,
+    )
     if r.returncode != 0:
         tail = (r.stderr.strip().splitlines() or ["no output"])[-1]
         return None, f"{python}: {tail}"
@@ -136,8 +140,10 @@ def make_pusht_reimplementation():
 
         def __init__(self):
             self.observation_space = spaces.Box(
-                low=np.array([0, 0, 0, 0, 0]), high=np.array([512, 512, 512, 512, 2 * np.pi]),
-                dtype=np.float64)
+                low=np.array([0, 0, 0, 0, 0]),
+                high=np.array([512, 512, 512, 512, 2 * np.pi]),
+                dtype=np.float64,
+            )
             self.action_space = spaces.Box(low=0, high=512, shape=(2,), dtype=np.float32)
             self.k_p, self.k_v = 100, 20
             self.control_hz = self.metadata["render_fps"]
@@ -156,7 +162,8 @@ def make_pusht_reimplementation():
             self._last_action = action
             for _ in range(n_steps):
                 acceleration = self.k_p * (action - self.agent.position) + self.k_v * (
-                    Vec2d(0, 0) - self.agent.velocity)
+                    Vec2d(0, 0) - self.agent.velocity
+                )
                 self.agent.velocity += acceleration * self.dt
                 self.space.step(self.dt)
             coverage = self._get_coverage()
@@ -171,10 +178,15 @@ def make_pusht_reimplementation():
         def reset(self, seed=None, options=None):
             super().reset(seed=seed)
             self._setup()
-            state = np.array([
-                self.np_random.integers(50, 450), self.np_random.integers(50, 450),
-                self.np_random.integers(100, 400), self.np_random.integers(100, 400),
-                self.np_random.uniform(-np.pi, np.pi)])
+            state = np.array(
+                [
+                    self.np_random.integers(50, 450),
+                    self.np_random.integers(50, 450),
+                    self.np_random.integers(100, 400),
+                    self.np_random.integers(100, 400),
+                    self.np_random.uniform(-np.pi, np.pi),
+                ]
+            )
             self._set_state(state)
             observation = self.get_obs()
             info = self._get_info()
@@ -185,8 +197,7 @@ def make_pusht_reimplementation():
             agent_position = np.array(self.agent.position)
             block_position = np.array(self.block.position)
             block_angle = self.block.angle % (2 * np.pi)
-            return np.concatenate([agent_position, block_position, [block_angle]],
-                                  dtype=np.float64)
+            return np.concatenate([agent_position, block_position, [block_angle]], dtype=np.float64)
 
         @staticmethod
         def get_goal_pose_body(pose):
@@ -215,10 +226,12 @@ def make_pusht_reimplementation():
             self.space = pymunk.Space()
             self.space.gravity = 0, 0
             self.space.damping = 0.0
-            walls = [self.add_segment(self.space, (5, 506), (5, 5), 2),
-                     self.add_segment(self.space, (5, 5), (506, 5), 2),
-                     self.add_segment(self.space, (506, 5), (506, 506), 2),
-                     self.add_segment(self.space, (5, 506), (506, 506), 2)]
+            walls = [
+                self.add_segment(self.space, (5, 506), (5, 5), 2),
+                self.add_segment(self.space, (5, 5), (506, 5), 2),
+                self.add_segment(self.space, (506, 5), (506, 506), 2),
+                self.add_segment(self.space, (5, 506), (506, 506), 2),
+            ]
             self.space.add(*walls)
             self.agent = self.add_circle(self.space, (256, 400), 15)
             self.block, self._block_shapes = self.add_tee(self.space, (256, 300), 0)
@@ -247,11 +260,19 @@ def make_pusht_reimplementation():
         @staticmethod
         def add_tee(space, position, angle, scale=30):
             mass, length = 1, 4
-            vertices1 = [(-length * scale / 2, scale), (length * scale / 2, scale),
-                         (length * scale / 2, 0), (-length * scale / 2, 0)]
+            vertices1 = [
+                (-length * scale / 2, scale),
+                (length * scale / 2, scale),
+                (length * scale / 2, 0),
+                (-length * scale / 2, 0),
+            ]
             inertia1 = pymunk.moment_for_poly(mass, vertices=vertices1)
-            vertices2 = [(-scale / 2, scale), (-scale / 2, length * scale),
-                         (scale / 2, length * scale), (scale / 2, scale)]
+            vertices2 = [
+                (-scale / 2, scale),
+                (-scale / 2, length * scale),
+                (scale / 2, length * scale),
+                (scale / 2, scale),
+            ]
             inertia2 = pymunk.moment_for_poly(mass, vertices=vertices1)
             body = pymunk.Body(mass, inertia1 + inertia2)
             shape1 = pymunk.Poly(body, vertices1)
@@ -272,8 +293,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=20000, help="env steps per run")
     ap.add_argument("--repeats", type=int, default=5, help="runs per env (median reported)")
-    ap.add_argument("--pusht-python", metavar="PYTHON",
-                    help="an interpreter with gym-pusht installed, to measure the real PushT")
+    ap.add_argument(
+        "--pusht-python",
+        metavar="PYTHON",
+        help="an interpreter with gym-pusht installed, to measure the real PushT",
+    )
     args = ap.parse_args(argv)
 
     import gymnasium as gym
@@ -317,29 +341,41 @@ def main(argv=None) -> int:
     reset_options = statistics.median(reset_seconds(ours, 2000, poses) for _ in range(3))
     reset_reimpl = reset_seconds(reimpl, 200)
 
-    print(f"python {sys.version.split()[0]}, pymunk {pymunk.version}, gymnasium "
-          f"{gym.__version__}; {args.steps} steps per run (PushT {args.steps // 4}), median of "
-          f"{args.repeats}")
+    print(
+        f"python {sys.version.split()[0]}, pymunk {pymunk.version}, gymnasium "
+        f"{gym.__version__}; {args.steps} steps per run (PushT {args.steps // 4}), median of "
+        f"{args.repeats}"
+    )
     print(f"{'env':58s} {'steps/s':>10s}")
     print(f"{'dlmkit PusherEnv, warehouse (class)':58s} {med['ours']:10.0f}")
-    print(f"{'dlmkit/Pusher-v0 via gymnasium.make (checker wrappers)':58s} "
-          f"{med['ours_make']:10.0f}")
+    print(
+        f"{'dlmkit/Pusher-v0 via gymnasium.make (checker wrappers)':58s} {med['ours_make']:10.0f}"
+    )
     if "real" in med:
-        print(f"{'gym-pusht PushT-v0, state obs (real, pymunk ' + str(real_pymunk) + ')':58s} "
-              f"{med['real']:10.0f}")
+        print(
+            f"{'gym-pusht PushT-v0, state obs (real, pymunk ' + str(real_pymunk) + ')':58s} "
+            f"{med['real']:10.0f}"
+        )
     else:
         print(f"{'gym-pusht PushT-v0 (real)':58s} {'n/a':>10s}   ({why})")
-    print(f"{'PushT re-implementation on pymunk ' + pymunk.version + ' (not gym-pusht)':58s} "
-          f"{med['reimpl']:10.0f}")
-    ref_name, ref = ("real PushT", med["real"]) if "real" in med else \
-        ("PushT re-implementation", med["reimpl"])
-    print(f"ratio dlmkit / {ref_name}: {med['ours'] / ref:.1f}x (target >= 5x; "
-          f"{'met' if med['ours'] / ref >= 5 else 'NOT met'}), absolute target 20000 steps/s "
-          f"{'met' if med['ours'] >= 20000 else 'NOT met'}")
-    print(f"reset(): default start (DLM sampler + robot near) {reset_default * 1e6:.0f} us, "
-          f"with object_pose/robot_pose options {reset_options * 1e6:.0f} us (target < 1000 us);"
-          f" PushT re-implementation {reset_reimpl * 1e6:.0f} us"
-          + (f", real PushT {real_reset * 1e6:.0f} us" if real_reset else ""))
+    print(
+        f"{'PushT re-implementation on pymunk ' + pymunk.version + ' (not gym-pusht)':58s} "
+        f"{med['reimpl']:10.0f}"
+    )
+    ref_name, ref = (
+        ("real PushT", med["real"]) if "real" in med else ("PushT re-implementation", med["reimpl"])
+    )
+    print(
+        f"ratio dlmkit / {ref_name}: {med['ours'] / ref:.1f}x (target >= 5x; "
+        f"{'met' if med['ours'] / ref >= 5 else 'NOT met'}), absolute target 20000 steps/s "
+        f"{'met' if med['ours'] >= 20000 else 'NOT met'}"
+    )
+    print(
+        f"reset(): default start (DLM sampler + robot near) {reset_default * 1e6:.0f} us, "
+        f"with object_pose/robot_pose options {reset_options * 1e6:.0f} us (target < 1000 us);"
+        f" PushT re-implementation {reset_reimpl * 1e6:.0f} us"
+        + (f", real PushT {real_reset * 1e6:.0f} us" if real_reset else "")
+    )
     return 0 if med["ours"] / ref >= 5 and reset_default < 1e-3 else 1
 
 

@@ -68,30 +68,43 @@ def _accuracy(d: np.ndarray, e: np.ndarray) -> str:
     far = np.isfinite(e) & np.isfinite(d) & (e > 0.5)
     rel = (d[far] - e[far]) / e[far]
     lost = int((np.isfinite(e) & ~np.isfinite(d)).sum())
-    return (f"rel. error on {far.sum()} cells > 0.5 m from the goal: mean {rel.mean():.2%}, "
-            f"median {np.median(rel):.2%}, p99 {np.percentile(rel, 99):.2%}, "
-            f"max {rel.max():.2%}, min {rel.min():.2%}; reachable cells without a value: {lost}")
+    return (
+        f"rel. error on {far.sum()} cells > 0.5 m from the goal: mean {rel.mean():.2%}, "
+        f"median {np.median(rel):.2%}, p99 {np.percentile(rel, 99):.2%}, "
+        f"max {rel.max():.2%}, min {rel.min():.2%}; reachable cells without a value: {lost}"
+    )
 
 
-def report(resolutions: tuple[float, ...] = (0.05, 0.01), milestones: int = 1000,
-           k: int = 10, seed: int = 0) -> None:
+def report(
+    resolutions: tuple[float, ...] = (0.05, 0.01),
+    milestones: int = 1000,
+    k: int = 10,
+    seed: int = 0,
+) -> None:
     """Print time, peak memory and OMPL-vs-exact accuracy on the warehouse."""
     m = load_map(WAREHOUSE)
-    print(f"warehouse {m.bounds}, goal {m.goal}; OMPL: PRM* with {milestones} milestones, "
-          f"k = {k}, seed {seed}")
+    print(
+        f"warehouse {m.bounds}, goal {m.goal}; OMPL: PRM* with {milestones} milestones, "
+        f"k = {k}, seed {seed}"
+    )
     print("memory: tracemalloc peak of the call (numpy + Python) / resident memory it added")
     for res in resolutions:
         grid = Grid.covering(m.bounds, res)
-        for name, fp, orientations in (("robot disc r=0.15", m.robot, 1),
-                                       ("pallet 1.2x0.8, 16 yaws", m.object, 16)):
+        for name, fp, orientations in (
+            ("robot disc r=0.15", m.robot, 1),
+            ("pallet 1.2x0.8, 16 yaws", m.object, 16),
+        ):
             t0 = time.perf_counter()
             cs = build_cspace(m, grid, fp, orientations)
             t_cs = time.perf_counter() - t0
             e, t_e, rss_e, mem_e = _measure(exact.distance_field, m, cs)
-            d, t_o, rss_o, mem_o = _measure(ompl.distance_field, m, cs, milestones=milestones,
-                                            k=k, seed=seed)
-            print(f"\n{res * 100:g} cm, {grid.shape[0]} x {grid.shape[1]} cells "
-                  f"({int(cs.free.sum())} free), {name}; C-space {t_cs:.2f} s")
+            d, t_o, rss_o, mem_o = _measure(
+                ompl.distance_field, m, cs, milestones=milestones, k=k, seed=seed
+            )
+            print(
+                f"\n{res * 100:g} cm, {grid.shape[0]} x {grid.shape[1]} cells "
+                f"({int(cs.free.sum())} free), {name}; C-space {t_cs:.2f} s"
+            )
             print(f"  exact: {t_e:6.2f} s, memory {mem_e:6.1f} / {rss_e:6.1f} MiB")
             print(f"  ompl : {t_o:6.2f} s, memory {mem_o:6.1f} / {rss_o:6.1f} MiB")
             print(f"  ompl vs exact: {_accuracy(d, e)}")

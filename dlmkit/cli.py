@@ -23,7 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dlmkit",
         description="Difficulty level maps (DLMs) and automatic curricula for robots that push "
-                    "objects to a goal.",
+        "objects to a goal.",
         epilog="Run 'dlmkit COMMAND --help' for the options of a command.",
     )
     parser.add_argument("--version", action="version", version=f"dlmkit {__version__}")

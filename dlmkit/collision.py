@@ -32,8 +32,9 @@ def _request() -> fcl.CollisionRequest:
 def _prism(vertices: np.ndarray) -> fcl.Convex:
     vertices = _ccw(np.asarray(vertices, float))  # faces must wind outwards
     n = len(vertices)
-    verts = np.vstack([np.c_[vertices, np.full(n, -_HALF_HEIGHT)],
-                       np.c_[vertices, np.full(n, _HALF_HEIGHT)]])
+    verts = np.vstack(
+        [np.c_[vertices, np.full(n, -_HALF_HEIGHT)], np.c_[vertices, np.full(n, _HALF_HEIGHT)]]
+    )
     faces = [n, *range(n - 1, -1, -1), n, *range(n, 2 * n)]
     for i in range(n):
         j = (i + 1) % n
@@ -90,10 +91,13 @@ class CollisionChecker:
         x0, y0, x1, y1 = m.bounds
         margin = footprint.radius + 1.0
         outside = box(x0 - margin, y0 - margin, x1 + margin, y1 + margin).difference(
-            Polygon(m.boundary))
+            Polygon(m.boundary)
+        )
         tris = shapely.constrained_delaunay_triangles(outside)
-        objects += [fcl.CollisionObject(_prism(np.asarray(t.exterior.coords)[:3]),
-                                        fcl.Transform()) for t in tris.geoms]
+        objects += [
+            fcl.CollisionObject(_prism(np.asarray(t.exterior.coords)[:3]), fcl.Transform())
+            for t in tris.geoms
+        ]
         self._static = fcl.DynamicAABBTreeCollisionManager()
         self._static.registerObjects(objects)
         self._static.setup()
@@ -126,14 +130,19 @@ class CollisionChecker:
         return any(self.is_free(x, y, yaw) for yaw in yaws)
 
     @staticmethod
-    def overlap(a: Footprint, pose_a: Sequence[float], b: Footprint,
-                pose_b: Sequence[float]) -> bool:
+    def overlap(
+        a: Footprint, pose_a: Sequence[float], b: Footprint, pose_b: Sequence[float]
+    ) -> bool:
         """Whether two footprints at their poses (x, y, yaw) intersect."""
         ta, tb = _transform(*pose_a), _transform(*pose_b)
         req = _request()
         for ga in _footprint_geoms(a):
             for gb in _footprint_geoms(b):
-                if fcl.collide(fcl.CollisionObject(ga, ta), fcl.CollisionObject(gb, tb), req,
-                               fcl.CollisionResult()):
+                if fcl.collide(
+                    fcl.CollisionObject(ga, ta),
+                    fcl.CollisionObject(gb, tb),
+                    req,
+                    fcl.CollisionResult(),
+                ):
                     return True
         return False

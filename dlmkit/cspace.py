@@ -27,8 +27,15 @@ from shapely.geometry import Point, Polygon
 from .grid import Grid
 from .maps import Footprint, Map, Obstacle, _is_convex
 
-__all__ = ["CSpace", "build_cspace", "yaws_for", "clearance", "free_geometry", "rasterise",
-           "obstacle_clearance"]
+__all__ = [
+    "CSpace",
+    "build_cspace",
+    "yaws_for",
+    "clearance",
+    "free_geometry",
+    "rasterise",
+    "obstacle_clearance",
+]
 
 # A primitive is ("convex", (N, 2) array), ("poly", (N, 2) array) or ("circle", (x, y), r),
 # all in world coordinates.
@@ -148,7 +155,7 @@ class _Scan:
     def __init__(self, grid: Grid, shape: tuple[int, int], offset: tuple[int, int] = (0, 0)):
         xs, ys = grid.centers()
         (r0, c0), (h, w) = offset, shape
-        self.xs, self.ys = xs[c0:c0 + w], ys[r0:r0 + h]
+        self.xs, self.ys = xs[c0 : c0 + w], ys[r0 : r0 + h]
         self.res = grid.resolution
         self.shape = shape
         self.diff = np.zeros((h, w + 1), np.int32)
@@ -207,8 +214,9 @@ class _Scan:
         return np.cumsum(self.diff[:, :-1], axis=1)
 
 
-def rasterise(mask: np.ndarray, prims: list[Primitive], grid: Grid,
-              offset: tuple[int, int] = (0, 0)) -> None:
+def rasterise(
+    mask: np.ndarray, prims: list[Primitive], grid: Grid, offset: tuple[int, int] = (0, 0)
+) -> None:
     """Set to 1 every cell of ``mask`` whose centre lies in (or on) one of the primitives.
 
     Every primitive is scan-converted exactly (non-convex polygons are first split into
@@ -280,8 +288,9 @@ def _grown(prims: list[Primitive], d: float) -> list[Primitive]:
     return out
 
 
-def build_cspace(m: Map, grid: Grid, footprint: Footprint, orientations: int = 16,
-                 wall_band: float = 0.05) -> CSpace:
+def build_cspace(
+    m: Map, grid: Grid, footprint: Footprint, orientations: int = 16, wall_band: float = 0.05
+) -> CSpace:
     """Rasterise the C-space of ``footprint`` on ``grid``.
 
     Parameters
@@ -323,12 +332,19 @@ def build_cspace(m: Map, grid: Grid, footprint: Footprint, orientations: int = 1
         free_by_yaw[k] = free_k
         away_from_wall |= free_k & (counts < band_bit)
     free = free_by_yaw.any(axis=0)
-    return CSpace(grid, footprint, yaws, free_by_yaw, inside, free & ~away_from_wall,
-                  float(wall_band))
+    return CSpace(
+        grid, footprint, yaws, free_by_yaw, inside, free & ~away_from_wall, float(wall_band)
+    )
 
 
-def obstacle_clearance(m: Map, grid: Grid, footprint: Footprint, yaws: np.ndarray,
-                       obstacles: list[Obstacle], reach: float):
+def obstacle_clearance(
+    m: Map,
+    grid: Grid,
+    footprint: Footprint,
+    yaws: np.ndarray,
+    obstacles: list[Obstacle],
+    reach: float,
+):
     """Clearance of the footprint (best yaw) to a group of obstacles, in a window of the grid.
 
     Returns

@@ -60,24 +60,37 @@ class DlmOptions:
 
     def validate(self) -> None:
         if self.planner not in planner_names():
-            raise ConfigError(f"planner: unknown planner {self.planner!r}; choose one of "
-                              f"{', '.join(planner_names())}")
+            raise ConfigError(
+                f"planner: unknown planner {self.planner!r}; choose one of "
+                f"{', '.join(planner_names())}"
+            )
         if self.footprint not in ("object", "robot"):
             raise ConfigError(f"footprint: must be 'object' or 'robot', got {self.footprint!r}")
         if not (isinstance(self.orientations, int) and 1 <= self.orientations <= 360):
-            raise ConfigError(f"orientations: must be an integer in 1..360, got "
-                              f"{self.orientations!r}")
+            raise ConfigError(
+                f"orientations: must be an integer in 1..360, got {self.orientations!r}"
+            )
         r = np.asarray(self.radii, float)
-        if r.ndim != 1 or len(r) == 0 or not np.all(np.isfinite(r)) or np.any(r <= 0) \
-                or np.any(np.diff(r) <= 0):
+        if (
+            r.ndim != 1
+            or len(r) == 0
+            or not np.all(np.isfinite(r))
+            or np.any(r <= 0)
+            or np.any(np.diff(r) <= 0)
+        ):
             raise ConfigError(f"radii: need increasing positive radii, got {list(self.radii)}")
-        if self.ring_weights is not None and (len(self.ring_weights) != len(r) or not all(
-                math.isfinite(w) and w >= 0 for w in self.ring_weights)):
-            raise ConfigError(f"ring_weights: need {len(r)} non-negative numbers (one per "
-                              f"radius), got {list(self.ring_weights)}")
+        if self.ring_weights is not None and (
+            len(self.ring_weights) != len(r)
+            or not all(math.isfinite(w) and w >= 0 for w in self.ring_weights)
+        ):
+            raise ConfigError(
+                f"ring_weights: need {len(r)} non-negative numbers (one per "
+                f"radius), got {list(self.ring_weights)}"
+            )
         if self.obstacle_layer not in ("rings", "clearance"):
-            raise ConfigError(f"obstacle_layer: must be 'rings' or 'clearance', got "
-                              f"{self.obstacle_layer!r}")
+            raise ConfigError(
+                f"obstacle_layer: must be 'rings' or 'clearance', got {self.obstacle_layer!r}"
+            )
         for name in ("wall_band", "distance_weight", "boundary_weight"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
@@ -88,8 +101,9 @@ class DlmOptions:
     @property
     def weights(self) -> np.ndarray:
         n = len(self.radii)
-        return np.asarray(self.ring_weights if self.ring_weights is not None
-                          else np.arange(n, 0, -1), float)
+        return np.asarray(
+            self.ring_weights if self.ring_weights is not None else np.arange(n, 0, -1), float
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -202,8 +216,9 @@ def _odlm(m: Map, cs: CSpace, opts: DlmOptions) -> np.ndarray:
     weights = opts.weights
     odlm = np.zeros(cs.grid.shape)
     for group in _obstacle_groups(m.obstacles):
-        rows, cols, clear = obstacle_clearance(m, cs.grid, cs.footprint, cs.yaws, group,
-                                               float(radii[-1]))
+        rows, cols, clear = obstacle_clearance(
+            m, cs.grid, cs.footprint, cs.yaws, group, float(radii[-1])
+        )
         if clear.size == 0:
             continue
         if opts.obstacle_layer == "rings":
@@ -251,8 +266,9 @@ def build_dlm(m: Map, progress: bool = False, **options: Any) -> DifficultyMap:
     known = {f.name for f in dataclasses.fields(DlmOptions)}
     unknown = sorted(set(options) - known)
     if unknown:
-        raise ConfigError(f"unknown option(s) {', '.join(unknown)}; valid options are "
-                          f"{', '.join(sorted(known))}")
+        raise ConfigError(
+            f"unknown option(s) {', '.join(unknown)}; valid options are {', '.join(sorted(known))}"
+        )
     opts = DlmOptions(**options)
     opts.validate()
     resolution = opts.resolution if opts.resolution is not None else m.resolution
@@ -263,8 +279,14 @@ def build_dlm(m: Map, progress: bool = False, **options: Any) -> DifficultyMap:
     from tqdm import tqdm
 
     stages = ["C-space", "distance", "obstacles", "layers"]
-    with tqdm(total=len(stages), desc=f"DLM {m.name}", unit="step", delay=1.0,
-              disable=not progress, leave=False) as bar:
+    with tqdm(
+        total=len(stages),
+        desc=f"DLM {m.name}",
+        unit="step",
+        delay=1.0,
+        disable=not progress,
+        leave=False,
+    ) as bar:
         bar.set_postfix_str(stages[0], refresh=False)
         cs = build_cspace(m, grid, footprint, k, opts.wall_band)
         bar.update()
@@ -281,10 +303,23 @@ def build_dlm(m: Map, progress: bool = False, **options: Any) -> DifficultyMap:
         wdlm = np.where(cs.near_wall, float(wall_weight), 0.0)
         ddlm = _normalised(np.nan_to_num(distance), valid)
         bdlm = _normalised(odlm + wdlm, valid)
-        total = _normalised(opts.distance_weight * np.nan_to_num(ddlm)
-                            + opts.boundary_weight * np.nan_to_num(bdlm), valid)
+        total = _normalised(
+            opts.distance_weight * np.nan_to_num(ddlm) + opts.boundary_weight * np.nan_to_num(bdlm),
+            valid,
+        )
         odlm = np.where(valid, odlm, np.nan)
         wdlm = np.where(valid, wdlm, np.nan)
         bar.update()
-    return DifficultyMap(m, grid, cs, distance, ddlm, odlm, wdlm, bdlm, total, valid,
-                         dataclasses.replace(opts, resolution=resolution))
+    return DifficultyMap(
+        m,
+        grid,
+        cs,
+        distance,
+        ddlm,
+        odlm,
+        wdlm,
+        bdlm,
+        total,
+        valid,
+        dataclasses.replace(opts, resolution=resolution),
+    )

@@ -86,8 +86,15 @@ def _draw_map(ax, dlm: DifficultyMap) -> None:
         else:
             xy = np.vstack([o.vertices, o.vertices[:1]])
         ax.fill(xy[:, 0], xy[:, 1], facecolor="0.35", edgecolor="black", lw=1.0)
-    ax.plot(*m.goal, marker="*", color="red", markersize=14, markeredgecolor="white",
-            linestyle="none", label="goal")
+    ax.plot(
+        *m.goal,
+        marker="*",
+        color="red",
+        markersize=14,
+        markeredgecolor="white",
+        linestyle="none",
+        label="goal",
+    )
 
 
 def figure(dlm: DifficultyMap, layers: tuple[str, ...] = ("total",), cmap: str = "viridis"):
@@ -100,14 +107,19 @@ def figure(dlm: DifficultyMap, layers: tuple[str, ...] = ("total",), cmap: str =
     n = len(layers)
     (x0, x1, y0, y1) = dlm.grid.extent
     width = 4.2 * n * max((x1 - x0) / (y1 - y0), 0.5)
-    fig, axes = plt.subplots(1, n, figsize=(width + 1.0, 5.0), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(1, n, figsize=(width + 1.0, 5.0), squeeze=False, layout="constrained")
     colours = matplotlib.colormaps[cmap].with_extremes(bad="0.88")
     for ax, name in zip(axes[0], layers, strict=True):
         data = np.ma.masked_invalid(dlm.layer(name))
-        im = ax.imshow(data, extent=dlm.grid.extent, origin="upper", cmap=colours,
-                       vmin=0.0, vmax=1.0 if name in ("total", "ddlm", "bdlm") else None,
-                       interpolation="nearest")
+        im = ax.imshow(
+            data,
+            extent=dlm.grid.extent,
+            origin="upper",
+            cmap=colours,
+            vmin=0.0,
+            vmax=1.0 if name in ("total", "ddlm", "bdlm") else None,
+            interpolation="nearest",
+        )
         _draw_map(ax, dlm)
         ax.set_title(_TITLES.get(name, name))
         ax.set_xlabel("x (m)")
@@ -115,13 +127,19 @@ def figure(dlm: DifficultyMap, layers: tuple[str, ...] = ("total",), cmap: str =
         ax.set_aspect("equal")
         fig.colorbar(im, ax=ax, shrink=0.8, label="difficulty (0 easy, 1 hard)")
     o = dlm.options
-    fig.suptitle(f"{dlm.map.name}: planner {o.planner}, {dlm.resolution:g} m cells, "
-                 f"footprint {o.footprint}; grey = not a valid start")
+    fig.suptitle(
+        f"{dlm.map.name}: planner {o.planner}, {dlm.resolution:g} m cells, "
+        f"footprint {o.footprint}; grey = not a valid start"
+    )
     return fig
 
 
-def save_color(dlm: DifficultyMap, path: str | os.PathLike,
-               layers: tuple[str, ...] = ("total",), cmap: str = "viridis") -> None:
+def save_color(
+    dlm: DifficultyMap,
+    path: str | os.PathLike,
+    layers: tuple[str, ...] = ("total",),
+    cmap: str = "viridis",
+) -> None:
     import matplotlib.pyplot as plt
 
     fig = figure(dlm, layers, cmap)

@@ -31,8 +31,6 @@ def bytes_per_cell(orientations: int = 1) -> int:
     return 200 + orientations
 
 
-
-
 @dataclass(frozen=True)
 class Grid:
     """A raster of ``shape`` (H, W) cells of side ``resolution`` metres.
@@ -49,8 +47,13 @@ class Grid:
     shape: tuple[int, int]
 
     @staticmethod
-    def covering(bounds: tuple[float, float, float, float], resolution: float, *,
-                 memory_limit: int = DEFAULT_MEMORY_LIMIT, orientations: int = 1) -> Grid:
+    def covering(
+        bounds: tuple[float, float, float, float],
+        resolution: float,
+        *,
+        memory_limit: int = DEFAULT_MEMORY_LIMIT,
+        orientations: int = 1,
+    ) -> Grid:
         """The grid of cells of side ``resolution`` that covers ``bounds`` (xmin, ymin, xmax, ymax).
 
         Raises
@@ -61,14 +64,18 @@ class Grid:
             If the grid would need more than ``memory_limit`` bytes.
         """
         x0, y0, x1, y1 = bounds
-        if not (isinstance(resolution, (int, float)) and math.isfinite(resolution)
-                and resolution > 0):
-            raise ConfigError(f"resolution: must be a positive number of metres, got "
-                              f"{resolution!r}; try 0.05")
+        if not (
+            isinstance(resolution, (int, float)) and math.isfinite(resolution) and resolution > 0
+        ):
+            raise ConfigError(
+                f"resolution: must be a positive number of metres, got {resolution!r}; try 0.05"
+            )
         span = min(x1 - x0, y1 - y0)
         if resolution > span / 4:
-            raise ConfigError(f"resolution: {resolution} m gives fewer than 4 cells across the "
-                              f"map ({span:.3g} m); use a value below {span / 4:.3g}")
+            raise ConfigError(
+                f"resolution: {resolution} m gives fewer than 4 cells across the "
+                f"map ({span:.3g} m); use a value below {span / 4:.3g}"
+            )
         w = max(1, math.ceil((x1 - x0) / resolution - 1e-9))
         h = max(1, math.ceil((y1 - y0) / resolution - 1e-9))
         need = w * h * bytes_per_cell(orientations)
@@ -76,7 +83,8 @@ class Grid:
             raise GridTooLargeError(
                 f"resolution: {resolution} m gives a {h} x {w} grid ({h * w:,} cells) that needs "
                 f"about {need / 2**30:.1f} GiB, over the {memory_limit / 2**30:.1f} GiB limit; "
-                f"use a coarser resolution (>= {resolution * math.sqrt(need / memory_limit):.3g})")
+                f"use a coarser resolution (>= {resolution * math.sqrt(need / memory_limit):.3g})"
+            )
         return Grid((float(x0), float(y0)), float(resolution), (h, w))
 
     @property
@@ -107,8 +115,9 @@ class Grid:
         """Vectorised :meth:`cell_of` for points of shape (N, 2)."""
         (x0, y0), r, (h, _) = self.origin, self.resolution, self.shape
         xy = np.asarray(xy, float)
-        return (h - 1 - np.floor((xy[:, 1] - y0) / r)).astype(np.intp), \
-            np.floor((xy[:, 0] - x0) / r).astype(np.intp)
+        return (h - 1 - np.floor((xy[:, 1] - y0) / r)).astype(np.intp), np.floor(
+            (xy[:, 0] - x0) / r
+        ).astype(np.intp)
 
     def to_pixels(self, xy: np.ndarray) -> np.ndarray:
         """World points (N, 2) to continuous pixel coordinates (col, row) with cell centres at

@@ -16,8 +16,9 @@ __all__ = ["atomic_path", "atomic_paths"]
 def _check_dir(path: Path) -> None:
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
-        raise ConfigError(f"output: directory {str(parent)!r} of {str(path)!r} does not exist; "
-                          "create it first")
+        raise ConfigError(
+            f"output: directory {str(parent)!r} of {str(path)!r} does not exist; create it first"
+        )
 
 
 def _umask() -> int:
@@ -46,8 +47,9 @@ def atomic_paths(*paths: str | os.PathLike) -> Iterator[list[Path]]:
     temps = []
     try:
         for p in finals:
-            fd, name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=p.suffix,
-                                        dir=p.parent if str(p.parent) else ".")
+            fd, name = tempfile.mkstemp(
+                prefix=f".{p.name}.", suffix=p.suffix, dir=p.parent if str(p.parent) else "."
+            )
             os.close(fd)
             temps.append(Path(name))
         yield temps

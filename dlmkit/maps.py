@@ -282,8 +282,11 @@ class _Reader:
         poly = Polygon(v)
         if not poly.is_valid or poly.area <= 0:
             reason = shapely.is_valid_reason(poly)
-            raise self.fail(where, f"not a simple polygon ({reason}); list the corners in order "
-                            "so that no two edges cross")
+            raise self.fail(
+                where,
+                f"not a simple polygon ({reason}); list the corners in order "
+                "so that no two edges cross",
+            )
         return _ccw(v)
 
     def rect(self, value: Any, where: str, *, centred: bool = False) -> np.ndarray:
@@ -295,8 +298,11 @@ class _Reader:
         size = self.point(self.get(value, "size", where), f"{where}.size")
         if min(size) <= 0:
             raise self.fail(f"{where}.size", f"sizes must be positive, got {list(size)}")
-        center = (0.0, 0.0) if centred else self.point(self.get(value, "center", where),
-                                                       f"{where}.center")
+        center = (
+            (0.0, 0.0)
+            if centred
+            else self.point(self.get(value, "center", where), f"{where}.center")
+        )
         angle = self.number(self.get(value, "angle_deg", where, 0.0), f"{where}.angle_deg")
         return rect_vertices(center, size, math.radians(angle))
 
@@ -305,8 +311,11 @@ class _Reader:
             raise self.fail(where, f"expected one of {{{', '.join(allow)}: ...}}, got {value!r}")
         kinds = [k for k in allow if k in value]
         if len(kinds) != 1:
-            raise self.fail(where, f"give exactly one of {', '.join(allow)}; found "
-                            f"{sorted(map(str, value)) or 'none'}")
+            raise self.fail(
+                where,
+                f"give exactly one of {', '.join(allow)}; found "
+                f"{sorted(map(str, value)) or 'none'}",
+            )
         return kinds[0], value[kinds[0]]
 
 
@@ -315,10 +324,16 @@ def _footprint(r: _Reader, value: Any, where: str) -> Footprint:
     if kind == "radius":
         return Footprint.disc(r.number(spec, f"{where}.radius", positive=True))
     if kind == "circle":
-        return Footprint.disc(r.number(r.get(spec, "radius", f"{where}.circle"),
-                                       f"{where}.circle.radius", positive=True))
-    verts = (r.rect(spec, f"{where}.rect", centred=True) if kind == "rect"
-             else r.polygon(spec, f"{where}.polygon"))
+        return Footprint.disc(
+            r.number(
+                r.get(spec, "radius", f"{where}.circle"), f"{where}.circle.radius", positive=True
+            )
+        )
+    verts = (
+        r.rect(spec, f"{where}.rect", centred=True)
+        if kind == "rect"
+        else r.polygon(spec, f"{where}.polygon")
+    )
     fp = Footprint.polygon(verts)
     if not Polygon(fp.vertices).covers(Point(0.0, 0.0)):
         raise r.fail(where, "the footprint must contain its own origin (0, 0); shift its corners")
@@ -329,8 +344,9 @@ def _obstacle(r: _Reader, value: Any, where: str) -> Obstacle:
     kind, spec = r.shape(value, where, allow=("rect", "circle", "polygon"))
     if kind == "circle":
         c = r.point(r.get(spec, "center", f"{where}.circle"), f"{where}.circle.center")
-        rad = r.number(r.get(spec, "radius", f"{where}.circle"), f"{where}.circle.radius",
-                       positive=True)
+        rad = r.number(
+            r.get(spec, "radius", f"{where}.circle"), f"{where}.circle.radius", positive=True
+        )
         return Obstacle.circle(c, rad)
     if kind == "rect":
         return Obstacle.polygon(r.rect(spec, f"{where}.rect"))
@@ -340,16 +356,20 @@ def _obstacle(r: _Reader, value: Any, where: str) -> Obstacle:
 def _place_goal(r: _Reader, m: Map) -> None:
     gx, gy = m.goal
     if not m.boundary_polygon.contains(Point(gx, gy)):
-        raise r.fail("goal", f"{list(m.goal)} lies outside the boundary {list(m.bounds)}; "
-                     "move the goal inside")
+        raise r.fail(
+            "goal",
+            f"{list(m.goal)} lies outside the boundary {list(m.bounds)}; move the goal inside",
+        )
     for i, o in enumerate(m.obstacles):
         if o.geometry.covers(Point(gx, gy)):
-            raise r.fail("goal", f"{list(m.goal)} lies inside obstacle {i}; move the goal "
-                         "into free space")
+            raise r.fail(
+                "goal", f"{list(m.goal)} lies inside obstacle {i}; move the goal into free space"
+            )
 
 
-def _body(r: _Reader, d: Mapping, key: str, default: Footprint, default_mass: float
-          ) -> tuple[Footprint, float]:
+def _body(
+    r: _Reader, d: Mapping, key: str, default: Footprint, default_mass: float
+) -> tuple[Footprint, float]:
     spec = r.get(d, key, "", None)
     if spec is None:
         return default, default_mass
@@ -376,8 +396,9 @@ def map_from_dict(data: Mapping, *, source: str = "") -> Map:
         raise r.fail("version", f"unsupported format version {version!r}; this dlmkit reads 1")
     resolution = r.number(r.get(data, "resolution", ""), "resolution", positive=True)
     kind, spec = r.shape(r.get(data, "boundary", ""), "boundary", allow=("rect", "polygon"))
-    boundary = r.rect(spec, "boundary.rect") if kind == "rect" else r.polygon(spec,
-                                                                              "boundary.polygon")
+    boundary = (
+        r.rect(spec, "boundary.rect") if kind == "rect" else r.polygon(spec, "boundary.polygon")
+    )
     raw_obstacles = r.get(data, "obstacles", "", []) or []
     if not isinstance(raw_obstacles, list):
         raise r.fail("obstacles", "expected a list of shapes")
@@ -405,8 +426,14 @@ def map_from_dict(data: Mapping, *, source: str = "") -> Map:
 # --------------------------------------------------------------------------- ROS map_server
 
 
-def occupancy_from_ros(image: np.ndarray, *, negate: bool, occupied_thresh: float,
-                       free_thresh: float, mode: str = "trinary") -> np.ndarray:
+def occupancy_from_ros(
+    image: np.ndarray,
+    *,
+    negate: bool,
+    occupied_thresh: float,
+    free_thresh: float,
+    mode: str = "trinary",
+) -> np.ndarray:
     """Occupancy values of a map_server image, as Nav2's map_server computes them.
 
     Parameters
@@ -486,8 +513,11 @@ def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
         raise r.fail("image", "expected the image file name")
     image_path = Path(image_name) if os.path.isabs(image_name) else path.parent / image_name
     if not image_path.is_file():
-        raise r.fail("image", f"image file {str(image_path)!r} not found; check the path "
-                     "(it is relative to the YAML file)")
+        raise r.fail(
+            "image",
+            f"image file {str(image_path)!r} not found; check the path "
+            "(it is relative to the YAML file)",
+        )
     image = cv2.imread(str(image_path), cv2.IMREAD_UNCHANGED)
     if image is None:
         raise r.fail("image", f"{str(image_path)!r} is not a readable PGM/PNG image")
@@ -497,41 +527,51 @@ def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
     origin = r.get(data, "origin", "")
     ox, oy, oyaw = r.point(origin, "origin", 3)
     if abs(oyaw) > 1e-9:
-        raise r.fail("origin", f"a rotated origin (yaw {oyaw}) is not supported; set yaw to 0 "
-                     "by rotating the image")
+        raise r.fail(
+            "origin",
+            f"a rotated origin (yaw {oyaw}) is not supported; set yaw to 0 by rotating the image",
+        )
     negate = r.get(data, "negate", "", 0)
     if negate not in (0, 1, True, False):
         raise r.fail("negate", f"expected 0 or 1, got {negate!r}")
     occ_t = r.number(r.get(data, "occupied_thresh", "", 0.65), "occupied_thresh")
     free_t = r.number(r.get(data, "free_thresh", "", 0.196), "free_thresh")
     if not 0.0 <= free_t <= occ_t <= 1.0:
-        raise r.fail("free_thresh", f"need 0 <= free_thresh <= occupied_thresh <= 1, got "
-                     f"{free_t} and {occ_t}")
+        raise r.fail(
+            "free_thresh",
+            f"need 0 <= free_thresh <= occupied_thresh <= 1, got {free_t} and {occ_t}",
+        )
     mode = str(r.get(data, "mode", "", "trinary")).lower()
     if mode not in ("trinary", "scale", "raw"):
         raise r.fail("mode", f"unknown mode {mode!r}; use trinary, scale or raw")
-    occ = occupancy_from_ros(image, negate=bool(negate), occupied_thresh=occ_t,
-                             free_thresh=free_t, mode=mode)
+    occ = occupancy_from_ros(
+        image, negate=bool(negate), occupied_thresh=occ_t, free_thresh=free_t, mode=mode
+    )
     h, w = occ.shape
     # Only cells that map_server calls free (0) are free; occupied, unknown and partly occupied
     # cells are obstacles for planning.
     obstacles = tuple(
-        Obstacle.polygon(rect_vertices(
-            (ox + (c0 + c1) / 2 * resolution, oy + (h - (i0 + i1) / 2) * resolution),
-            ((c1 - c0) * resolution, (i1 - i0) * resolution)))
+        Obstacle.polygon(
+            rect_vertices(
+                (ox + (c0 + c1) / 2 * resolution, oy + (h - (i0 + i1) / 2) * resolution),
+                ((c1 - c0) * resolution, (i1 - i0) * resolution),
+            )
+        )
         for i0, i1, c0, c1 in _blocked_rectangles(occ != 0)
     )
     merged = {**data, **{k: v for k, v in overrides.items() if v is not None}}
     if "goal" not in merged:
-        raise r.fail("goal", "a ROS map has no goal; add 'goal: [x, y]' to the YAML or pass "
-                     "--goal X Y")
+        raise r.fail(
+            "goal", "a ROS map has no goal; add 'goal: [x, y]' to the YAML or pass --goal X Y"
+        )
     robot, robot_mass = _body(r, merged, "robot", Footprint.disc(0.15), 1.8)
     obj, obj_mass = _body(r, merged, "object", Footprint.rect((1.2, 0.8)), 0.1)
     m = Map(
         name=str(merged.get("name", path.stem)),
         resolution=resolution,
-        boundary=rect_vertices((ox + w * resolution / 2, oy + h * resolution / 2),
-                               (w * resolution, h * resolution)),
+        boundary=rect_vertices(
+            (ox + w * resolution / 2, oy + h * resolution / 2), (w * resolution, h * resolution)
+        ),
         obstacles=obstacles,
         goal=r.point(merged["goal"], "goal"),
         robot=robot,
@@ -544,8 +584,13 @@ def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
     return m
 
 
-def load_map(path: str | os.PathLike, *, goal: Sequence[float] | None = None,
-             object: Mapping | None = None, robot: Mapping | None = None) -> Map:
+def load_map(
+    path: str | os.PathLike,
+    *,
+    goal: Sequence[float] | None = None,
+    object: Mapping | None = None,
+    robot: Mapping | None = None,
+) -> Map:
     """Read a map file: dlmkit YAML (version 1) or a ROS map_server YAML with its image.
 
     Parameters
@@ -574,14 +619,17 @@ def load_map(path: str | os.PathLike, *, goal: Sequence[float] | None = None,
             raise UnicodeDecodeError("utf-8", b"", 0, 1, "NUL byte")
         data = yaml.safe_load(text)
     except UnicodeDecodeError:
-        raise MapError("not a text YAML file (binary content); pass the map's .yaml file, "
-                       "not its image", source=source) from None
+        raise MapError(
+            "not a text YAML file (binary content); pass the map's .yaml file, not its image",
+            source=source,
+        ) from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else None
         problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise MapError(f"malformed YAML ({problem}); fix the syntax", source=source,
-                       field=where) from None
+        raise MapError(
+            f"malformed YAML ({problem}); fix the syntax", source=source, field=where
+        ) from None
     if not isinstance(data, Mapping):
         raise r.fail("", "the file is not a YAML mapping; see examples/maps/warehouse.yaml")
     overrides = {"goal": goal, "object": object, "robot": robot}

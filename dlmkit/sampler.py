@@ -37,8 +37,7 @@ _CACHE_SIZE = 64
 _EDGE = 1e-9
 
 
-def outline_distance(points: np.ndarray, footprint: Footprint,
-                     pose: Sequence[float]) -> np.ndarray:
+def outline_distance(points: np.ndarray, footprint: Footprint, pose: Sequence[float]) -> np.ndarray:
     """Signed distance (m) from points to a footprint's outline at ``pose``, negative inside.
 
     Parameters
@@ -93,12 +92,14 @@ def _check_band(low: Any, high: Any) -> tuple[float, float]:
 def _check_yaw(yaw: Any, name: str, named: tuple[str, ...]) -> str | float:
     if isinstance(yaw, str):
         if yaw not in named:
-            raise ConfigError(f"{name}: unknown value {yaw!r}; use {', '.join(named)} or an "
-                              "angle in radians")
+            raise ConfigError(
+                f"{name}: unknown value {yaw!r}; use {', '.join(named)} or an angle in radians"
+            )
         return yaw
     if isinstance(yaw, bool) or not isinstance(yaw, (int, float)) or not math.isfinite(yaw):
-        raise ConfigError(f"{name}: expected {', '.join(named)} or an angle in radians, got "
-                          f"{yaw!r}")
+        raise ConfigError(
+            f"{name}: expected {', '.join(named)} or an angle in radians, got {yaw!r}"
+        )
     return float(yaw)
 
 
@@ -136,9 +137,17 @@ class StartSampler:
     ((3,), (3, 3))
     """
 
-    def __init__(self, dlm: Any, map: Map | None = None, *, layer: str = "total",
-                 mode: str = "value", yaw: str | float = "uniform",
-                 seed: int | np.random.Generator | None = None, attempts: int = 100):
+    def __init__(
+        self,
+        dlm: Any,
+        map: Map | None = None,
+        *,
+        layer: str = "total",
+        mode: str = "value",
+        yaw: str | float = "uniform",
+        seed: int | np.random.Generator | None = None,
+        attempts: int = 100,
+    ):
         self.dlm = dlm
         self.map = map if map is not None else dlm.map
         self.grid = dlm.grid
@@ -152,8 +161,10 @@ class StartSampler:
         valid = np.asarray(dlm.valid, bool)
         self._flat = np.flatnonzero(valid)  # valid cells, row-major flat indices
         if self._flat.size == 0:
-            raise SamplingError(f"map {self.map.name!r}: the DLM has no valid start cell; the "
-                                "object fits nowhere that reaches the goal")
+            raise SamplingError(
+                f"map {self.map.name!r}: the DLM has no valid start cell; the "
+                "object fits nowhere that reaches the goal"
+            )
         xs, ys = self.grid.centers()
         w = self.grid.shape[1]
         self._cx = xs[self._flat % w]  # cell centres of the valid cells
@@ -168,15 +179,17 @@ class StartSampler:
     @staticmethod
     def _check_layer(layer: str) -> str:
         if layer not in SAMPLER_LAYERS:
-            raise ConfigError(f"layer: unknown layer {layer!r}; choose one of "
-                              f"{', '.join(SAMPLER_LAYERS)}")
+            raise ConfigError(
+                f"layer: unknown layer {layer!r}; choose one of {', '.join(SAMPLER_LAYERS)}"
+            )
         return layer
 
     @staticmethod
     def _check_mode(mode: str) -> str:
         if mode not in SAMPLER_MODES:
-            raise ConfigError(f"mode: unknown mode {mode!r}; choose one of "
-                              f"{', '.join(SAMPLER_MODES)}")
+            raise ConfigError(
+                f"mode: unknown mode {mode!r}; choose one of {', '.join(SAMPLER_MODES)}"
+            )
         return mode
 
     def reseed(self, seed: int | np.random.Generator | None) -> None:
@@ -191,8 +204,10 @@ class StartSampler:
 
     def _checker(self) -> tuple[CollisionChecker, CollisionChecker]:
         if self._checkers is None:
-            self._checkers = (CollisionChecker(self.map, self.map.object),
-                              CollisionChecker(self.map, self.map.robot))
+            self._checkers = (
+                CollisionChecker(self.map, self.map.object),
+                CollisionChecker(self.map, self.map.robot),
+            )
         return self._checkers
 
     def values(self, layer: str | None = None) -> np.ndarray:
@@ -206,8 +221,9 @@ class StartSampler:
             else:
                 v = np.asarray(getattr(self.dlm, layer), float).ravel()[self._flat]
                 if not np.all(np.isfinite(v)):
-                    raise SamplingError(f"layer {layer!r}: NaN on a valid cell; the DLM is "
-                                        "inconsistent, rebuild it")
+                    raise SamplingError(
+                        f"layer {layer!r}: NaN on a valid cell; the DLM is inconsistent, rebuild it"
+                    )
             self._values[layer] = v
         return self._values[layer]
 
@@ -260,18 +276,21 @@ class StartSampler:
                 raise SamplingError(
                     f"band [{low:g}, {high:g}) of layer {layer!r} holds no valid start cell; "
                     f"the {n} valid cells have values in [{v.min():.4g}, {v.max():.4g}]; choose a "
-                    f"band that overlaps that range")
+                    f"band that overlaps that range"
+                )
             raise SamplingError(
                 f"quantile band [{low:g}, {high:g}) of layer {layer!r} holds none of the {n} "
                 f"valid start cells (values in [{v.min():.4g}, {v.max():.4g}]); make it at least "
-                f"1/{n} wide within [0, 1]")
+                f"1/{n} wide within [0, 1]"
+            )
         if len(self._cache) >= _CACHE_SIZE:
             self._cache.pop(next(iter(self._cache)))
         self._cache[key] = idx
         return idx
 
-    def cells(self, low: float, high: float, *, layer: str | None = None,
-              mode: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def cells(
+        self, low: float, high: float, *, layer: str | None = None, mode: str | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(rows, cols) of the valid cells in a band.
 
         Raises
@@ -280,16 +299,24 @@ class StartSampler:
             If the band holds no valid cell.
         """
         lo, hi = _check_band(low, high)
-        idx = self._band_index(lo, hi, self._check_layer(layer or self.layer),
-                               self._check_mode(mode or self.mode))
+        idx = self._band_index(
+            lo, hi, self._check_layer(layer or self.layer), self._check_mode(mode or self.mode)
+        )
         return np.divmod(self._flat[idx], self.grid.shape[1])
 
     # -- object poses ------------------------------------------------------------------------
 
-    def sample(self, low: float, high: float, n: int | None = None, *,
-               layer: str | None = None, mode: str | None = None,
-               yaw: str | float | None = None,
-               rng: np.random.Generator | None = None) -> np.ndarray:
+    def sample(
+        self,
+        low: float,
+        high: float,
+        n: int | None = None,
+        *,
+        layer: str | None = None,
+        mode: str | None = None,
+        yaw: str | float | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> np.ndarray:
         """Collision-free object poses in the band [low, high).
 
         Parameters
@@ -321,8 +348,7 @@ class StartSampler:
         layer = self._check_layer(layer or self.layer)
         mode = self._check_mode(mode or self.mode)
         yaw_mode = self.yaw if yaw is None else _check_yaw(yaw, "yaw", ("uniform", "goal"))
-        if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer))
-                              or n < 0):
+        if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0):
             raise ConfigError(f"n: must be a non-negative integer, got {n!r}")
         count = 1 if n is None else int(n)
         rng = self.rng if rng is None else rng
@@ -330,8 +356,14 @@ class StartSampler:
         poses = self._draw(idx, count, yaw_mode, rng, (lo, hi, layer))
         return poses[0] if n is None else poses
 
-    def _draw(self, idx: np.ndarray, count: int, yaw_mode: str | float,
-              rng: np.random.Generator, what: tuple) -> np.ndarray:
+    def _draw(
+        self,
+        idx: np.ndarray,
+        count: int,
+        yaw_mode: str | float,
+        rng: np.random.Generator,
+        what: tuple,
+    ) -> np.ndarray:
         out = np.empty((count, 3))
         is_free = self._checker()[0].is_free
         res = self.grid.resolution
@@ -344,7 +376,8 @@ class StartSampler:
                 raise SamplingError(
                     f"band [{lo:g}, {hi:g}) of layer {layer!r}: only {got} of {count} "
                     f"collision-free poses in {tried} tries ({idx.size} cells, yaw "
-                    f"{yaw_mode!r}); widen the band, use yaw='uniform', or raise attempts")
+                    f"{yaw_mode!r}); widen the band, use yaw='uniform', or raise attempts"
+                )
             m = min(budget - tried, max(_MIN_ROUND, int((count - got) * _SURPLUS)))
             pick = idx[rng.integers(idx.size, size=m)]
             jitter = rng.uniform(-0.5 + _EDGE, 0.5 - _EDGE, size=(m, 2)) * res
@@ -357,8 +390,7 @@ class StartSampler:
             else:
                 a = np.full(m, math.remainder(float(yaw_mode), math.tau))
             # The one loop that cannot be vectorised: FCL checks one pose at a time.
-            for k, (px, py, pa) in enumerate(zip(x.tolist(), y.tolist(), a.tolist(),
-                                                 strict=True)):
+            for k, (px, py, pa) in enumerate(zip(x.tolist(), y.tolist(), a.tolist(), strict=True)):
                 if is_free(px, py, pa):
                     out[got] = (px, py, pa)
                     got += 1
@@ -371,10 +403,17 @@ class StartSampler:
 
     # -- robot poses -------------------------------------------------------------------------
 
-    def sample_robot(self, object_pose: Sequence[float], *,
-                     distance: tuple[float, float] = (0.3, 1.0), side: str = "any",
-                     spread: float = math.pi / 4, yaw: str | float = "face",
-                     rng: np.random.Generator | None = None, attempts: int = 2000) -> np.ndarray:
+    def sample_robot(
+        self,
+        object_pose: Sequence[float],
+        *,
+        distance: tuple[float, float] = (0.3, 1.0),
+        side: str = "any",
+        spread: float = math.pi / 4,
+        yaw: str | float = "face",
+        rng: np.random.Generator | None = None,
+        attempts: int = 2000,
+    ) -> np.ndarray:
         """A collision-free robot pose near the object.
 
         The robot's centre is drawn uniformly over the points whose distance to the object's
@@ -431,25 +470,39 @@ class StartSampler:
             phi = rng.uniform(*span, size=m)
             rho = np.sqrt(rng.uniform(r0 * r0, r1 * r1, size=m))  # uniform over the area
             px, py = ox + rho * np.cos(phi), oy + rho * np.sin(phi)
-            heading = (rng.uniform(-math.pi, math.pi, size=m) if yaw_mode == "uniform"
-                       else np.arctan2(oy - py, ox - px) if yaw_mode == "face"
-                       else np.full(m, math.remainder(float(yaw_mode), math.tau)))
+            heading = (
+                rng.uniform(-math.pi, math.pi, size=m)
+                if yaw_mode == "uniform"
+                else np.arctan2(oy - py, ox - px)
+                if yaw_mode == "face"
+                else np.full(m, math.remainder(float(yaw_mode), math.tau))
+            )
             d = outline_distance(np.column_stack((px, py)), fp, (ox, oy, oa))
             ok = (d >= max(d_lo, robot.radius)) & (d <= d_hi)
             for k in np.flatnonzero(ok).tolist():
                 pose = (float(px[k]), float(py[k]), float(heading[k]))
-                if free_robot(*pose) and not CollisionChecker.overlap(robot, pose, fp,
-                                                                      (ox, oy, oa)):
+                if free_robot(*pose) and not CollisionChecker.overlap(
+                    robot, pose, fp, (ox, oy, oa)
+                ):
                     return np.array(pose)
         raise SamplingError(
             f"no collision-free robot pose {side} the object at ({ox:.3g}, {oy:.3g}, "
             f"{oa:.3g}) within {d_lo:g}-{d_hi:g} m of its outline in {attempts} tries; widen "
-            "distance, use side='any', or choose another object pose")
+            "distance, use side='any', or choose another object pose"
+        )
 
-    def sample_pair(self, low: float, high: float, *, layer: str | None = None,
-                    mode: str | None = None, yaw: str | float | None = None,
-                    rng: np.random.Generator | None = None, tries: int = 20,
-                    **robot_options: Any) -> tuple[np.ndarray, np.ndarray]:
+    def sample_pair(
+        self,
+        low: float,
+        high: float,
+        *,
+        layer: str | None = None,
+        mode: str | None = None,
+        yaw: str | float | None = None,
+        rng: np.random.Generator | None = None,
+        tries: int = 20,
+        **robot_options: Any,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """An object pose in the band and a robot pose next to it.
 
         Object poses are drawn again (up to ``tries`` of them) while no robot pose fits next to
@@ -475,9 +528,13 @@ class StartSampler:
                 return obj, self.sample_robot(obj, rng=rng, **robot_options)
             except SamplingError as e:  # no room next to this one: another object pose
                 last = e
-        raise SamplingError(f"band [{low:g}, {high:g}): no robot pose fits next to any of "
-                            f"{tries} object poses (last: {last})")
+        raise SamplingError(
+            f"band [{low:g}, {high:g}): no robot pose fits next to any of "
+            f"{tries} object poses (last: {last})"
+        )
 
     def __repr__(self) -> str:
-        return (f"StartSampler(map={self.map.name!r}, layer={self.layer!r}, mode={self.mode!r}, "
-                f"yaw={self.yaw!r}, cells={self._flat.size})")
+        return (
+            f"StartSampler(map={self.map.name!r}, layer={self.layer!r}, mode={self.mode!r}, "
+            f"yaw={self.yaw!r}, cells={self._flat.size})"
+        )

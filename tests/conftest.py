@@ -25,8 +25,7 @@ def polygon_map_dict() -> dict:
         "resolution": 0.05,
         "boundary": {"polygon": [[0, 0], [6, 0], [6, 4], [3.5, 4], [3.5, 3], [0, 3]]},
         "obstacles": [
-            {"polygon": [[1.0, 0.8], [2.2, 0.8], [2.2, 1.0], [1.3, 1.0], [1.3, 2.0],
-                         [1.0, 2.0]]},
+            {"polygon": [[1.0, 0.8], [2.2, 0.8], [2.2, 1.0], [1.3, 1.0], [1.3, 2.0], [1.0, 2.0]]},
             {"rect": {"center": [3.0, 1.5], "size": [0.9, 0.4], "angle_deg": 30}},
             {"circle": {"center": [4.6, 0.9], "radius": 0.3}},
             # a wall across the top-right part leaves a pocket above it

@@ -13,8 +13,13 @@ from .conftest import WAREHOUSE, polygon_map_dict
 
 
 def dlmkit(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "dlmkit", *map(str, args)], capture_output=True,
-                          text=True, cwd=cwd, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "dlmkit", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=120,
+    )
 
 
 def test_help_lists_commands_and_options():
@@ -27,21 +32,42 @@ def test_help_lists_commands_and_options():
 
 
 def test_dlm_writes_every_output(tmp_path):
-    r = dlmkit("dlm", WAREHOUSE, "-o", tmp_path / "w.png", "--npz", tmp_path / "w.npz",
-               "--color", tmp_path / "c.png", "--ros", tmp_path / "w.yaml", "-q")
+    r = dlmkit(
+        "dlm",
+        WAREHOUSE,
+        "-o",
+        tmp_path / "w.png",
+        "--npz",
+        tmp_path / "w.npz",
+        "--color",
+        tmp_path / "c.png",
+        "--ros",
+        tmp_path / "w.yaml",
+        "-q",
+    )
     assert r.returncode == 0, r.stderr
     assert {p.name for p in tmp_path.iterdir()} == {"w.png", "w.npz", "c.png", "w.yaml"}
     with np.load(tmp_path / "w.npz") as z:
-        assert list(z.files) == ["distance", "ddlm", "bdlm", "total", "valid", "origin",
-                                 "resolution"]
+        assert list(z.files) == [
+            "distance",
+            "ddlm",
+            "bdlm",
+            "total",
+            "valid",
+            "origin",
+            "resolution",
+        ]
 
 
 def test_default_outputs_go_to_the_current_directory(tmp_path):
     r = dlmkit("dlm", WAREHOUSE, "--resolution", "0.1", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "valid starts" in r.stdout
-    assert {p.name for p in tmp_path.iterdir()} == {"warehouse_dlm.png", "warehouse_dlm_color.png",
-                                                    "warehouse_dlm.npz"}
+    assert {p.name for p in tmp_path.iterdir()} == {
+        "warehouse_dlm.png",
+        "warehouse_dlm_color.png",
+        "warehouse_dlm.npz",
+    }
 
 
 def _map(tmp_path, **changes):

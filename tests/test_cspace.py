@@ -66,7 +66,7 @@ def test_disc_footprint_is_exact_buffering(polygon_map):
     exact = (inside & (clearance_obs > 0.25) & (clearance_wall > 0.25)).reshape(grid.shape)
     # shapely's circles are 64-gons, so allow a band of 1 mm around the exact boundary
     margin = np.minimum(np.abs(clearance_obs - 0.25), np.abs(clearance_wall - 0.25))
-    sure = (margin.reshape(grid.shape) > 1e-3)
+    sure = margin.reshape(grid.shape) > 1e-3
     assert np.array_equal(exact[sure], cs.free[sure])
 
 
@@ -76,8 +76,11 @@ def test_fcl_agrees_with_shapely_on_random_poses(polygon_map):
     walls = polygon_map.boundary_polygon
     obstacles = polygon_map.obstacle_union()
     x0, y0, x1, y1 = polygon_map.bounds
-    poses = np.c_[rng.uniform(x0 - 0.3, x1 + 0.3, 3000), rng.uniform(y0 - 0.3, y1 + 0.3, 3000),
-                  rng.uniform(-math.pi, math.pi, 3000)]
+    poses = np.c_[
+        rng.uniform(x0 - 0.3, x1 + 0.3, 3000),
+        rng.uniform(y0 - 0.3, y1 + 0.3, 3000),
+        rng.uniform(-math.pi, math.pi, 3000),
+    ]
     for x, y, yaw in poses:
         shape = polygon_map.object.geometry(x, y, yaw)
         expected = walls.contains(shape) and not shape.intersects(obstacles)
@@ -90,8 +93,7 @@ def test_fcl_agrees_with_shapely_on_random_poses(polygon_map):
 def test_rasterise_tests_cell_centres_exactly():
     grid = Grid((0.0, 0.0), 1.0, (4, 4))  # centres at 0.5, 1.5, 2.5, 3.5
     mask = np.zeros((4, 4), np.uint8)
-    rasterise(mask, [("convex", np.array([[0.5, 0.5], [2.4, 0.5], [2.4, 1.5], [0.5, 1.5]]))],
-              grid)
+    rasterise(mask, [("convex", np.array([[0.5, 0.5], [2.4, 0.5], [2.4, 1.5], [0.5, 1.5]]))], grid)
     assert mask.tolist() == [[0, 0, 0, 0], [0, 0, 0, 0], [1, 1, 0, 0], [1, 1, 0, 0]]
     mask[:] = 0
     rasterise(mask, [("circle", (2.0, 2.0), 0.75)], grid)
@@ -103,15 +105,22 @@ def test_rasterise_tests_cell_centres_exactly():
 
 def test_yaws_respect_symmetry():
     assert yaws_for(Footprint.rect((1, 2)), 4).tolist() == pytest.approx(
-        [0, math.pi / 4, math.pi / 2, 3 * math.pi / 4])
+        [0, math.pi / 4, math.pi / 2, 3 * math.pi / 4]
+    )
     tri = Footprint.polygon([[0.5, 0], [-0.25, 0.4], [-0.25, -0.4]])
     assert yaws_for(tri, 4)[-1] == pytest.approx(3 * math.pi / 2)
     assert yaws_for(Footprint.disc(1.0), 16).tolist() == [0.0]
 
 
 def test_wall_band_marks_cells_near_the_boundary():
-    m = map_from_dict({"resolution": 0.05, "boundary": {"rect": [0, 0, 3, 3]}, "goal": [1.5, 1.5],
-                       "object": {"radius": 0.2}})
+    m = map_from_dict(
+        {
+            "resolution": 0.05,
+            "boundary": {"rect": [0, 0, 3, 3]},
+            "goal": [1.5, 1.5],
+            "object": {"radius": 0.2},
+        }
+    )
     grid = Grid.covering(m.bounds, 0.05)
     cs = build_cspace(m, grid, m.object, wall_band=0.1)
     xs, ys = grid.centers()

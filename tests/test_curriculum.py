@@ -191,8 +191,11 @@ def test_ade_matches_the_reference_on_random_outcome_sequences():
     rng = np.random.default_rng(7)
     for trial in range(200):
         p = float(rng.choice([0.5, 0.8, 0.9]))
-        n_unit, n_c, regions = int(rng.integers(2, 12)), int(rng.integers(1, 8)), int(
-            rng.integers(1, 4))
+        n_unit, n_c, regions = (
+            int(rng.integers(2, 12)),
+            int(rng.integers(1, 8)),
+            int(rng.integers(1, 4)),
+        )
         rate = rng.uniform(0.3, 1.0)
         outcomes = (rng.random(300) < rate).tolist()
         ref_stages, ref_end = _ade_reference(outcomes, p, n_unit, n_c, regions)
@@ -314,12 +317,16 @@ def _trace(c, outcomes):
     return out
 
 
-@pytest.mark.parametrize("factory", [
-    lambda: AdaptiveCurriculum(p_success=0.7, n_unit=6, n_c=4, regions=3),
-    lambda: preset("CVD2"),
-    lambda: preset("NC", episodes=50),
-    lambda: GoodStartsCurriculum(bins=6, window=5, min_trials=3, seed=11),
-], ids=["ade", "manual", "nc", "goodstarts"])
+@pytest.mark.parametrize(
+    "factory",
+    [
+        lambda: AdaptiveCurriculum(p_success=0.7, n_unit=6, n_c=4, regions=3),
+        lambda: preset("CVD2"),
+        lambda: preset("NC", episodes=50),
+        lambda: GoodStartsCurriculum(bins=6, window=5, min_trials=3, seed=11),
+    ],
+    ids=["ade", "manual", "nc", "goodstarts"],
+)
 def test_state_round_trips_exactly_mid_run(factory):
     rng = np.random.default_rng(5)
     outcomes = (rng.random(80) < 0.7).tolist()
@@ -343,8 +350,10 @@ def test_loading_state_of_other_settings_fails():
 
 
 def test_core_imports_no_rl_libraries():
-    code = ("import sys, dlmkit.curriculum, dlmkit.sampler; "
-            "print(sorted(m for m in ('torch', 'gymnasium', 'pymunk', 'ray') if m in sys.modules))")
+    code = (
+        "import sys, dlmkit.curriculum, dlmkit.sampler; "
+        "print(sorted(m for m in ('torch', 'gymnasium', 'pymunk', 'ray') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 

@@ -16,9 +16,15 @@ from dlmkit.envs.curriculum import CurriculumHub, CurriculumWrapper
 from dlmkit.maps import map_from_dict
 from dlmkit.sampler import StartSampler
 
-MAP = {"name": "room", "resolution": 0.1, "boundary": {"rect": [0, 0, 4, 3]}, "goal": [3.4, 1.5],
-       "obstacles": [{"circle": {"center": [1.8, 1.5], "radius": 0.3}}],
-       "robot": {"radius": 0.1}, "object": {"rect": {"size": [0.4, 0.2]}}}
+MAP = {
+    "name": "room",
+    "resolution": 0.1,
+    "boundary": {"rect": [0, 0, 4, 3]},
+    "goal": [3.4, 1.5],
+    "obstacles": [{"circle": {"center": [1.8, 1.5], "radius": 0.3}}],
+    "robot": {"radius": 0.1},
+    "object": {"rect": {"size": [0.4, 0.2]}},
+}
 M = map_from_dict(MAP)
 DLM = build_dlm(M)
 SAMPLER = StartSampler(DLM, M, seed=0)
@@ -48,8 +54,12 @@ class FakePusher(gymnasium.Env):
         return self.object_pose.astype(np.float32), self._info(False)
 
     def _info(self, success):
-        return {"is_success": success, "object_pose": self.object_pose.copy(),
-                "robot_pose": self.robot_pose.copy(), "resets": self.resets}
+        return {
+            "is_success": success,
+            "object_pose": self.object_pose.copy(),
+            "robot_pose": self.robot_pose.copy(),
+            "resets": self.resets,
+        }
 
     def step(self, action):
         self.t += 1
@@ -57,8 +67,13 @@ class FakePusher(gymnasium.Env):
         d = math.hypot(self.object_pose[0] - M.goal[0], self.object_pose[1] - M.goal[1])
         success = end and d < self.reach
         terminated = end and not self.truncate
-        return (self.object_pose.astype(np.float32), 0.0, terminated, end and self.truncate,
-                self._info(success))
+        return (
+            self.object_pose.astype(np.float32),
+            0.0,
+            terminated,
+            end and self.truncate,
+            self._info(success),
+        )
 
 
 def _in_band(pose, band, layer="total"):
@@ -106,8 +121,7 @@ def test_same_seed_same_starts_and_explicit_options_pass_through():
 
 def test_time_limit_is_never_a_success():
     gs = GoodStartsCurriculum(bins=2, explore=0.0, window=3, min_trials=3, seed=0)
-    env = CurriculumWrapper(FakePusher(reach=100.0, truncate=True), SAMPLER, gs,
-                            place_robot=False)
+    env = CurriculumWrapper(FakePusher(reach=100.0, truncate=True), SAMPLER, gs, place_robot=False)
     for ep in range(3):
         env.reset(seed=ep)
         for _ in range(EPISODE_STEPS):
@@ -118,8 +132,7 @@ def test_time_limit_is_never_a_success():
 def test_sync_vector_env_autoreset_keeps_drawing_from_the_curriculum():
     ade = AdaptiveCurriculum(p_success=0.5, n_unit=6, n_c=3, regions=2)
     n = 3
-    envs = SyncVectorEnv([lambda: CurriculumWrapper(FakePusher(), SAMPLER, ade)
-                          for _ in range(n)])
+    envs = SyncVectorEnv([lambda: CurriculumWrapper(FakePusher(), SAMPLER, ade) for _ in range(n)])
     _, info = envs.reset(seed=0)
     starts = [info["object_pose"]]
     finished = 0
@@ -165,15 +178,17 @@ def _run_async(curriculum, n, episodes, mode, *, reach=10.0, context=None):
             successes += int(np.sum(info["is_success"] & ended))
         fresh = info.get("_curriculum_band", np.zeros(n, bool))
         for i in np.flatnonzero(fresh):
-            assert _in_band(info["object_pose"][i], tuple(info["curriculum_band"][i]),
-                            curriculum.layer)
+            assert _in_band(
+                info["object_pose"][i], tuple(info["curriculum_band"][i]), curriculum.layer
+            )
             checked += 1
     envs.close()
     return hub, finished, checked, successes
 
 
-@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP],
-                         ids=["next-step", "same-step"])
+@pytest.mark.parametrize(
+    "mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next-step", "same-step"]
+)
 def test_async_vector_env_with_hub_keeps_the_curriculum_in_the_main_process(mode):
     ade = AdaptiveCurriculum(p_success=0.5, n_unit=8, n_c=4, regions=2, layer="euclidean")
     hub, finished, checked, successes = _run_async(ade, 3, 6, mode)

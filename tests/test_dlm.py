@@ -35,10 +35,16 @@ def test_layers_are_difficulties_on_valid_cells_only(warehouse_dlm):
 
 
 def _disc_map(**extra):
-    return map_from_dict({"resolution": 0.02, "boundary": {"rect": [0, 0, 4, 3]},
-                          "goal": [3.5, 1.5], "object": {"circle": {"radius": 0.2}},
-                          "obstacles": [{"circle": {"center": [1.5, 1.5], "radius": 0.3}}],
-                          **extra})
+    return map_from_dict(
+        {
+            "resolution": 0.02,
+            "boundary": {"rect": [0, 0, 4, 3]},
+            "goal": [3.5, 1.5],
+            "object": {"circle": {"radius": 0.2}},
+            "obstacles": [{"circle": {"center": [1.5, 1.5], "radius": 0.3}}],
+            **extra,
+        }
+    )
 
 
 def test_obstacle_rings_follow_eq_10():
@@ -48,16 +54,25 @@ def test_obstacle_rings_follow_eq_10():
     clearance = np.hypot(xx - 1.5, yy - 1.5) - 0.5  # footprint edge to obstacle edge
     v = d.valid
     # nearest ring hardest: weights 4, 3, 2, 1 for radii 0.1, 0.2, 0.3, 0.4, then nothing
-    for lo, hi, weight in [(0.0, 0.1, 4), (0.1, 0.2, 3), (0.2, 0.3, 2), (0.3, 0.4, 1),
-                           (0.4, 9.0, 0)]:
+    for lo, hi, weight in [
+        (0.0, 0.1, 4),
+        (0.1, 0.2, 3),
+        (0.2, 0.3, 2),
+        (0.3, 0.4, 1),
+        (0.4, 9.0, 0),
+    ]:
         band = v & (clearance > lo + 0.02) & (clearance < hi - 0.02)
         assert band.sum() > 20
         assert np.all(d.odlm[band] == weight), (lo, hi)
 
 
 def test_rings_of_two_obstacles_add_up():
-    m = _disc_map(obstacles=[{"circle": {"center": [1.5, 0.95], "radius": 0.2}},
-                             {"circle": {"center": [1.5, 2.05], "radius": 0.2}}])
+    m = _disc_map(
+        obstacles=[
+            {"circle": {"center": [1.5, 0.95], "radius": 0.2}},
+            {"circle": {"center": [1.5, 2.05], "radius": 0.2}},
+        ]
+    )
     d = build_dlm(m)
     i, j = d.grid.cell_of(1.5, 1.5)  # 0.15 m from both obstacles: ring 2 of each
     assert d.odlm[i, j] == 3 + 3
@@ -103,12 +118,16 @@ def test_exports(tmp_path, warehouse_dlm):
     assert meta["image"] == "ros.png" and meta["mode"] == "scale"
     rgba = cv2.imread(str(tmp_path / "ros.png"), cv2.IMREAD_UNCHANGED)
     rgba = rgba[..., [2, 1, 0, 3]] if rgba.ndim == 3 and rgba.shape[2] == 4 else rgba
-    occ = occupancy_from_ros(rgba, negate=False, occupied_thresh=1.0, free_thresh=0.0,
-                             mode="scale")
+    occ = occupancy_from_ros(rgba, negate=False, occupied_thresh=1.0, free_thresh=0.0, mode="scale")
     assert (occ[~d.valid] == -1).all()
     assert np.abs(occ[d.valid] - 100 * d.total[d.valid]).max() <= 1.0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.npz", "a.png", "c.png", "ros.png",
-                                                         "ros.yaml"]  # no temp files left
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "a.npz",
+        "a.png",
+        "c.png",
+        "ros.png",
+        "ros.yaml",
+    ]  # no temp files left
 
 
 def test_bad_options(warehouse):

@@ -30,7 +30,9 @@ from .conftest import WAREHOUSE  # noqa: E402
 #: Non-rectangular boundary, a non-convex (L) obstacle, a rotated rectangle, a circle, and a
 #: non-convex (T) object whose centre of mass is not its origin.
 POLYGON_MAP = {
-    "version": 1, "name": "polygons", "resolution": 0.05,
+    "version": 1,
+    "name": "polygons",
+    "resolution": 0.05,
     "boundary": {"polygon": [[0, 0], [6, 0], [6, 2.5], [4, 4.5], [0, 4.5]]},
     "obstacles": [
         {"polygon": [[1.5, 1.0], [3.0, 1.0], [3.0, 1.4], [2.0, 1.4], [2.0, 2.6], [1.5, 2.6]]},
@@ -39,8 +41,19 @@ POLYGON_MAP = {
     ],
     "goal": [5.0, 1.0],
     "robot": {"radius": 0.15, "mass": 1.8},
-    "object": {"polygon": [[-0.1, -0.3], [0.1, -0.3], [0.1, 0.1], [0.45, 0.1], [0.45, 0.3],
-                           [-0.45, 0.3], [-0.45, 0.1], [-0.1, 0.1]], "mass": 0.3},
+    "object": {
+        "polygon": [
+            [-0.1, -0.3],
+            [0.1, -0.3],
+            [0.1, 0.1],
+            [0.45, 0.1],
+            [0.45, 0.3],
+            [-0.45, 0.3],
+            [-0.45, 0.1],
+            [-0.1, 0.1],
+        ],
+        "mass": 0.3,
+    },
 }
 FREE = {"object_start": "free"}  # no DLM needed: fast to build
 BEHIND = {"object_pose": (2.5, 0.0, 0.0), "robot_pose": (1.6, 0.0, 0.0)}  # goal is at +x
@@ -70,8 +83,17 @@ def test_check_env_passes_and_spaces_match_the_paper():
     # three stacked copies of the 6-float state at reset; cos^2 + sin^2 = 1
     np.testing.assert_array_equal(obs[:6], obs[6:12])
     assert obs[1] ** 2 + obs[2] ** 2 == pytest.approx(1, abs=1e-6)
-    for key in ("is_success", "collision", "touching", "d_robot_object", "d_object_goal",
-                "d_robot_goal", "robot_travel", "object_travel", "stalled"):
+    for key in (
+        "is_success",
+        "collision",
+        "touching",
+        "d_robot_object",
+        "d_object_goal",
+        "d_robot_goal",
+        "robot_travel",
+        "object_travel",
+        "stalled",
+    ):
         assert key in info
     assert info["d_robot_object"] == pytest.approx(obs[0], rel=1e-6)
 
@@ -147,8 +169,14 @@ def test_scripted_push_moves_the_object_toward_the_goal():
 
 
 def test_a_disc_object_is_pushed_and_stops():
-    m = map_from_dict({"resolution": 0.05, "boundary": {"rect": [0, 0, 4, 2]}, "goal": [3.5, 1],
-                       "object": {"circle": {"radius": 0.2}, "mass": 0.2}})
+    m = map_from_dict(
+        {
+            "resolution": 0.05,
+            "boundary": {"rect": [0, 0, 4, 2]},
+            "goal": [3.5, 1],
+            "object": {"circle": {"radius": 0.2}, "mass": 0.2},
+        }
+    )
     env = PusherEnv(m, **FREE)
     check_env(env, skip_render_check=True)
     env.reset(seed=0, options={"object_pose": (1.5, 1.0, 0.0), "robot_pose": (1.0, 1.0, 0.0)})
@@ -172,8 +200,9 @@ def test_an_off_centre_push_turns_the_object():
 def test_the_scripted_pusher_reaches_the_goal():
     env = PusherEnv(**FREE)
     policy = push_policy(env)
-    obs, _ = env.reset(seed=0, options={"object_pose": (2.2, -1.0, 0.4),
-                                        "robot_pose": (1.4, -2.0, 0.0)})
+    obs, _ = env.reset(
+        seed=0, options={"object_pose": (2.2, -1.0, 0.4), "robot_pose": (1.4, -2.0, 0.0)}
+    )
     for _ in range(1000):
         obs, reward, terminated, truncated, info = env.step(policy(obs))
         if terminated or truncated:
@@ -193,8 +222,12 @@ def test_robot_cannot_drive_through_a_wall():
 
 def test_friction_points_and_convex_pieces():
     p, w = friction_points(Footprint.rect((1.2, 0.8)))
-    assert sorted(map(tuple, np.round(p, 6).tolist())) == [(-0.3, -0.2), (-0.3, 0.2),
-                                                          (0.3, -0.2), (0.3, 0.2)]
+    assert sorted(map(tuple, np.round(p, 6).tolist())) == [
+        (-0.3, -0.2),
+        (-0.3, 0.2),
+        (0.3, -0.2),
+        (0.3, 0.2),
+    ]
     t = map_from_dict(POLYGON_MAP).object
     pieces = convex_pieces(t.parts)
     assert len(pieces) == 2
@@ -228,8 +261,9 @@ def test_contact_penalty_replaces_or_adds_to_the_shaping():
         collisions = 0
         for _ in range(8):  # drives away from the object into the wall at x = -0.5
             _, reward, _, _, info = env.step(0)
-            shaping = (0.1 * (last["d_robot_object"] - info["d_robot_object"])
-                       + 0.5 * (last["d_object_goal"] - info["d_object_goal"]))
+            shaping = 0.1 * (last["d_robot_object"] - info["d_robot_object"]) + 0.5 * (
+                last["d_object_goal"] - info["d_object_goal"]
+            )
             if not info["collision"]:
                 assert reward == pytest.approx(shaping) and shaping < 0
             elif mode == "replace":
@@ -347,8 +381,24 @@ def main(argv):
 
 def test_cli_render_writes_a_gif(tmp_path, capsys):
     out = tmp_path / "push.gif"
-    rc = main(["render", str(WAREHOUSE), "--policy", "push", "--max-steps", "30", "--every",
-               "10", "--size", "80", "--seed", "2", "-o", str(out)])
+    rc = main(
+        [
+            "render",
+            str(WAREHOUSE),
+            "--policy",
+            "push",
+            "--max-steps",
+            "30",
+            "--every",
+            "10",
+            "--size",
+            "80",
+            "--seed",
+            "2",
+            "-o",
+            str(out),
+        ]
+    )
     assert rc == 0 and out.stat().st_size > 0
     assert "episode 1:" in capsys.readouterr().err
 
@@ -362,11 +412,14 @@ def test_cli_render_unreadable_checkpoint_is_one_line(tmp_path, capsys):
     assert not (tmp_path / "a.gif").exists()
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--policy", "missing.pt"], "not found"),
-    (["--policy", "greedy"], "random, push"),
-    (["-o", "episode.png"], ".gif or .mp4"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--policy", "missing.pt"], "not found"),
+        (["--policy", "greedy"], "random, push"),
+        (["-o", "episode.png"], ".gif or .mp4"),
+    ],
+)
 def test_cli_render_errors_are_one_line(tmp_path, capsys, argv, message):
     rc = main(["render", str(WAREHOUSE), *argv])
     err = capsys.readouterr().err
@@ -435,7 +488,8 @@ def _object_penetration(m, objects):
         np.maximum.at(depth, rows, d)
     # Corners of the map (and circle obstacles) pressing into the object.
     centres = [(p, 0.0) for p in _static_vertices(m)] + [
-        (np.asarray(o.center), o.radius) for o in m.obstacles if o.is_circle]
+        (np.asarray(o.center), o.radius) for o in m.obstacles if o.is_circle
+    ]
     for (px, py), radius in centres:
         near = np.hypot(objects[:, 0] - px, objects[:, 1] - py) < fp.radius + radius
         if near.any():

@@ -57,15 +57,25 @@ BAD_INPUTS = {
     "string number": (lambda d: d.update(goal=["a", 1]), "goal[0]: expected a number"),
     "goal in obstacle": (lambda d: d.update(goal=[4.6, 0.9]), "inside obstacle 2"),
     "goal outside": (lambda d: d.update(goal=[9, 9]), "outside the boundary"),
-    "self-intersecting": (lambda d: d["obstacles"].append(
-        {"polygon": [[0.2, 0.2], [0.6, 0.6], [0.6, 0.2], [0.2, 0.6]]}), "not a simple polygon"),
-    "two shapes": (lambda d: d["obstacles"].append({"rect": {}, "circle": {}}),
-                   "give exactly one of"),
-    "bad rect size": (lambda d: d["obstacles"].append(
-        {"rect": {"center": [1, 1], "size": [0, 1]}}), "sizes must be positive"),
+    "self-intersecting": (
+        lambda d: d["obstacles"].append(
+            {"polygon": [[0.2, 0.2], [0.6, 0.6], [0.6, 0.2], [0.2, 0.6]]}
+        ),
+        "not a simple polygon",
+    ),
+    "two shapes": (
+        lambda d: d["obstacles"].append({"rect": {}, "circle": {}}),
+        "give exactly one of",
+    ),
+    "bad rect size": (
+        lambda d: d["obstacles"].append({"rect": {"center": [1, 1], "size": [0, 1]}}),
+        "sizes must be positive",
+    ),
     "bad version": (lambda d: d.update(version=7), "unsupported format version"),
-    "inf in polygon": (lambda d: d["obstacles"].append(
-        {"polygon": [[0, 0], [float("inf"), 0], [1, 1]]}), "finite"),
+    "inf in polygon": (
+        lambda d: d["obstacles"].append({"polygon": [[0, 0], [float("inf"), 0], [1, 1]]}),
+        "finite",
+    ),
     "robot not disc": (lambda d: d.update(robot={"rect": {"size": [1, 1]}}), "must be a disc"),
 }
 
@@ -111,12 +121,20 @@ def test_occupancy_thresholds_like_nav2():
     assert occ[0].tolist() == expected
     neg = occupancy_from_ros(v, negate=True, occupied_thresh=0.65, free_thresh=0.196)
     assert neg[0].tolist() == [100 if q > 0.65 else 0 if q < 0.196 else -1 for q in v[0] / 255]
-    scale = occupancy_from_ros(v, negate=False, occupied_thresh=0.65, free_thresh=0.196,
-                               mode="scale")
-    assert scale[0].tolist() == [100 if q > 0.65 else 0 if q < 0.196
-                                 else round((q - 0.196) / (0.65 - 0.196) * 100) for q in p]
-    raw = occupancy_from_ros(np.array([[0, 50, 100, 101, 255]], np.uint8), negate=False,
-                             occupied_thresh=0.65, free_thresh=0.196, mode="raw")
+    scale = occupancy_from_ros(
+        v, negate=False, occupied_thresh=0.65, free_thresh=0.196, mode="scale"
+    )
+    assert scale[0].tolist() == [
+        100 if q > 0.65 else 0 if q < 0.196 else round((q - 0.196) / (0.65 - 0.196) * 100)
+        for q in p
+    ]
+    raw = occupancy_from_ros(
+        np.array([[0, 50, 100, 101, 255]], np.uint8),
+        negate=False,
+        occupied_thresh=0.65,
+        free_thresh=0.196,
+        mode="raw",
+    )
     assert raw[0].tolist() == [0, 50, 100, -1, -1]
     rgba = np.zeros((1, 2, 4), np.uint8)
     rgba[..., :3] = 254
@@ -127,9 +145,17 @@ def test_occupancy_thresholds_like_nav2():
 
 def _ros_map(tmp_path, img, **meta):
     cv2.imwrite(str(tmp_path / "room.pgm"), img)
-    data = {"image": "room.pgm", "resolution": 0.1, "origin": [-1.0, -2.0, 0.0], "negate": 0,
-            "occupied_thresh": 0.65, "free_thresh": 0.196, "goal": [0.5, -1.5],
-            "object": {"circle": {"radius": 0.15}}, **meta}
+    data = {
+        "image": "room.pgm",
+        "resolution": 0.1,
+        "origin": [-1.0, -2.0, 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+        "goal": [0.5, -1.5],
+        "object": {"circle": {"radius": 0.15}},
+        **meta,
+    }
     return _write(tmp_path, data, "room.yaml")
 
 

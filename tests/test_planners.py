@@ -33,8 +33,15 @@ def test_dijkstra_equals_per_cell_astar(polygon_map):
 
 
 def _room(obstacles=(), res=0.05, goal=(6.5, 3.0), r=0.2):
-    return map_from_dict({"resolution": res, "boundary": {"rect": [0, 0, 8, 6]}, "goal": list(goal),
-                          "obstacles": list(obstacles), "object": {"circle": {"radius": r}}})
+    return map_from_dict(
+        {
+            "resolution": res,
+            "boundary": {"rect": [0, 0, 8, 6]},
+            "goal": list(goal),
+            "obstacles": list(obstacles),
+            "object": {"circle": {"radius": r}},
+        }
+    )
 
 
 def _errors(m, field, exact, far=0.5):
@@ -80,8 +87,11 @@ def _around_disc(px, py, g, c, rho):
     dp, dg = np.linalg.norm(p - c, axis=-1), float(np.linalg.norm(g - c))
     vp, vg = p - c, g - c
     theta = np.arccos(np.clip((vp @ vg) / (dp * dg), -1.0, 1.0))
-    wrap = (np.sqrt(np.maximum(dp**2 - rho**2, 0)) + math.sqrt(dg**2 - rho**2)
-            + rho * (theta - np.arccos(np.minimum(rho / dp, 1)) - math.acos(rho / dg)))
+    wrap = (
+        np.sqrt(np.maximum(dp**2 - rho**2, 0))
+        + math.sqrt(dg**2 - rho**2)
+        + rho * (theta - np.arccos(np.minimum(rho / dp, 1)) - math.acos(rho / dg))
+    )
     return np.where(blocked, wrap, straight)
 
 
@@ -112,8 +122,14 @@ def test_unreachable_cells_are_nan(polygon_map):
 
 
 def test_goal_the_footprint_cannot_reach():
-    m = map_from_dict({"resolution": 0.05, "boundary": {"rect": [0, 0, 4, 4]}, "goal": [0.1, 2],
-                       "object": {"rect": {"size": [1.2, 0.8]}}})
+    m = map_from_dict(
+        {
+            "resolution": 0.05,
+            "boundary": {"rect": [0, 0, 4, 4]},
+            "goal": [0.1, 2],
+            "object": {"rect": {"size": [1.2, 0.8]}},
+        }
+    )
     with pytest.raises(PlanningError, match="does not fit at the goal"):
         distance_field("fmm", m, _cspace(m, 0.05))
     with pytest.raises(ConfigError, match="unknown planner 'astar'.*grid, fmm"):

@@ -65,30 +65,47 @@ def _reference(m, cs, rr, cc) -> np.ndarray:
     i, j = i[vis], j[vis]
     w = np.linalg.norm(pts[i] - pts[j], axis=1)
     n = len(pts)
-    dist = dijkstra(csr_matrix((np.r_[w, w], (np.r_[i, j], np.r_[j, i])), shape=(n, n)),
-                    indices=0)
+    dist = dijkstra(csr_matrix((np.r_[w, w], (np.r_[i, j], np.r_[j, i])), shape=(n, n)), indices=0)
     out = []
     for q in _cell_xy(cs, rr, cc):
-        seen = shapely.covers(grown, shapely.linestrings(
-            np.stack([np.broadcast_to(q, pts.shape), pts], axis=1)))
+        seen = shapely.covers(
+            grown, shapely.linestrings(np.stack([np.broadcast_to(q, pts.shape), pts], axis=1))
+        )
         out.append(np.min(np.where(seen, np.linalg.norm(pts - q, axis=1) + dist, np.inf)))
     return np.array(out)
 
 
 ROOM = {"boundary": {"rect": [0, 0, 4, 3]}, "goal": [3.0, 1.5], "object": {"radius": 0.2}}
 
-DISC_OBSTACLE = {"boundary": {"rect": [0, 0, 6, 4]}, "goal": [5.5, 2.0],
-                 "obstacles": [{"circle": {"center": [3.0, 2.0], "radius": 0.5}}],
-                 "object": {"radius": 0.2}}
+DISC_OBSTACLE = {
+    "boundary": {"rect": [0, 0, 6, 4]},
+    "goal": [5.5, 2.0],
+    "obstacles": [{"circle": {"center": [3.0, 2.0], "radius": 0.5}}],
+    "object": {"radius": 0.2},
+}
 
 # a U-shaped (non-convex) shelf, a box and a disc
-CLUTTER = {"boundary": {"rect": [0, 0, 5, 4]}, "goal": [4.5, 0.5],
-           "obstacles": [{"polygon": [[1.0, 1.0], [3.0, 1.0], [3.0, 3.0], [2.6, 3.0],
-                                      [2.6, 1.4], [1.4, 1.4], [1.4, 3.0], [1.0, 3.0]]},
-                         {"rect": {"center": [4.0, 2.5], "size": [0.6, 0.4],
-                                   "angle_deg": 30}},
-                         {"circle": {"center": [0.5, 0.5], "radius": 0.2}}],
-           "object": {"radius": 0.15}}
+CLUTTER = {
+    "boundary": {"rect": [0, 0, 5, 4]},
+    "goal": [4.5, 0.5],
+    "obstacles": [
+        {
+            "polygon": [
+                [1.0, 1.0],
+                [3.0, 1.0],
+                [3.0, 3.0],
+                [2.6, 3.0],
+                [2.6, 1.4],
+                [1.4, 1.4],
+                [1.4, 3.0],
+                [1.0, 3.0],
+            ]
+        },
+        {"rect": {"center": [4.0, 2.5], "size": [0.6, 0.4], "angle_deg": 30}},
+        {"circle": {"center": [0.5, 0.5], "radius": 0.2}},
+    ],
+    "object": {"radius": 0.15},
+}
 
 
 # --------------------------------------------------------------------------- exact
@@ -145,10 +162,29 @@ def test_exact_matches_brute_force_on_nonconvex_map():
 
 def test_exact_unreachable_pocket_is_nan():
     # a U whose 0.2 m mouth a disc of radius 0.2 (0.4 m across) cannot pass
-    data = {"boundary": {"rect": [0, 0, 5, 4]}, "goal": [4.5, 2.0], "object": {"radius": 0.2},
-            "obstacles": [{"polygon": [[1.0, 1.0], [3.0, 1.0], [3.0, 1.9], [2.8, 1.9],
-                                       [2.8, 1.2], [1.2, 1.2], [1.2, 2.8], [2.8, 2.8],
-                                       [2.8, 2.1], [3.0, 2.1], [3.0, 3.0], [1.0, 3.0]]}]}
+    data = {
+        "boundary": {"rect": [0, 0, 5, 4]},
+        "goal": [4.5, 2.0],
+        "object": {"radius": 0.2},
+        "obstacles": [
+            {
+                "polygon": [
+                    [1.0, 1.0],
+                    [3.0, 1.0],
+                    [3.0, 1.9],
+                    [2.8, 1.9],
+                    [2.8, 1.2],
+                    [1.2, 1.2],
+                    [1.2, 2.8],
+                    [2.8, 2.8],
+                    [2.8, 2.1],
+                    [3.0, 2.1],
+                    [3.0, 3.0],
+                    [1.0, 3.0],
+                ]
+            }
+        ],
+    }
     m, cs = _setup(data, 0.05)
     d = exact_planner.distance_field(m, cs)
     xs, ys = cs.grid.centers()
@@ -220,9 +256,12 @@ def test_ompl_is_reproducible_under_a_seed():
 
 
 def test_ompl_se2_pallet_reachable_and_not_shorter_than_exact():
-    data = {"boundary": {"rect": [0, 0, 4, 3]}, "goal": [3.2, 1.5],
-            "obstacles": [{"rect": {"center": [2.0, 1.0], "size": [0.4, 2.0]}}],
-            "object": {"rect": {"size": [0.6, 0.3]}}}
+    data = {
+        "boundary": {"rect": [0, 0, 4, 3]},
+        "goal": [3.2, 1.5],
+        "obstacles": [{"rect": {"center": [2.0, 1.0], "size": [0.4, 2.0]}}],
+        "object": {"rect": {"size": [0.6, 0.3]}},
+    }
     m = map_from_dict({"resolution": 0.1, **data})
     cs = build_cspace(m, Grid.covering(m.bounds, 0.1), m.object, orientations=8)
     e = exact_planner.distance_field(m, cs)

@@ -20,24 +20,45 @@ from dlmkit.sampler import StartSampler, outline_distance
 ROOT = Path(__file__).resolve().parents[1]
 
 POLYGONS = {
-    "name": "polygons", "resolution": 0.1, "boundary": {"rect": [0, 0, 6, 4]}, "goal": [5.2, 2.0],
+    "name": "polygons",
+    "resolution": 0.1,
+    "boundary": {"rect": [0, 0, 6, 4]},
+    "goal": [5.2, 2.0],
     "obstacles": [
         # non-convex L
         {"polygon": [[1.0, 0.5], [2.2, 0.5], [2.2, 1.0], [1.5, 1.0], [1.5, 2.0], [1.0, 2.0]]},
         {"rect": {"center": [3.5, 2.6], "size": [1.2, 0.4], "angle_deg": 30}},  # rotated
         {"circle": {"center": [4.0, 1.0], "radius": 0.35}},
     ],
-    "robot": {"radius": 0.1}, "object": {"rect": {"size": [0.6, 0.3]}},
+    "robot": {"radius": 0.1},
+    "object": {"rect": {"size": [0.6, 0.3]}},
 }
 # A non-rectangular boundary with a room on the right behind a 0.2 m neck: the 0.5 x 0.3 object
 # fits in the room but cannot get through, so the room is free and unreachable.
 POCKET = {
-    "name": "pocket", "resolution": 0.1,
-    "boundary": {"polygon": [[0, 0], [5, 0], [5, 1.0], [5.1, 1.0], [5.1, 0.2], [6.5, 0.2],
-                             [6.5, 1.8], [5.1, 1.8], [5.1, 1.2], [5, 1.2], [5, 3], [2, 4],
-                             [0, 3]]},
-    "goal": [1.0, 1.5], "obstacles": [{"circle": {"center": [3.0, 1.5], "radius": 0.4}}],
-    "robot": {"radius": 0.1}, "object": {"rect": {"size": [0.5, 0.3]}},
+    "name": "pocket",
+    "resolution": 0.1,
+    "boundary": {
+        "polygon": [
+            [0, 0],
+            [5, 0],
+            [5, 1.0],
+            [5.1, 1.0],
+            [5.1, 0.2],
+            [6.5, 0.2],
+            [6.5, 1.8],
+            [5.1, 1.8],
+            [5.1, 1.2],
+            [5, 1.2],
+            [5, 3],
+            [2, 4],
+            [0, 3],
+        ]
+    },
+    "goal": [1.0, 1.5],
+    "obstacles": [{"circle": {"center": [3.0, 1.5], "radius": 0.4}}],
+    "robot": {"radius": 0.1},
+    "object": {"rect": {"size": [0.5, 0.3]}},
 }
 ROOM = Polygon([(5.1, 0.2), (6.5, 0.2), (6.5, 1.8), (5.1, 1.8)])
 
@@ -58,8 +79,10 @@ def _shapely_free(m, fp, poses):
     """Independent of FCL: footprint polygons inside the boundary, clear of every obstacle
     (circles by their exact distance)."""
     boundary = Polygon(m.boundary)
-    polys = [Polygon(fp.vertices_at(*p)) if not fp.is_disc else Point(p[0], p[1]).buffer(
-        fp.radius) for p in poses]
+    polys = [
+        Polygon(fp.vertices_at(*p)) if not fp.is_disc else Point(p[0], p[1]).buffer(fp.radius)
+        for p in poses
+    ]
     ok = np.array([boundary.contains(p) for p in polys])
     for o in m.obstacles:
         if o.is_circle:
@@ -200,8 +223,14 @@ def test_empty_band_error_names_band_layer_and_range(world):
 
 def test_exhausted_attempts_raise_a_clear_error():
     # A corridor 0.5 m wide: the 1.0 x 0.3 object fits lengthwise only.
-    m = map_from_dict({"resolution": 0.05, "boundary": {"rect": [0, 0, 6, 0.5]},
-                       "goal": [5.0, 0.25], "object": {"rect": {"size": [1.0, 0.3]}}})
+    m = map_from_dict(
+        {
+            "resolution": 0.05,
+            "boundary": {"rect": [0, 0, 6, 0.5]},
+            "goal": [5.0, 0.25],
+            "object": {"rect": {"size": [1.0, 0.3]}},
+        }
+    )
     dlm = build_dlm(m)
     s = StartSampler(dlm, m, yaw=math.pi / 2, seed=0, attempts=20)
     with pytest.raises(SamplingError, match=r"only 0 of 3 collision-free poses in 60 tries"):
@@ -258,8 +287,9 @@ def test_outline_distance_matches_shapely():
     rng = np.random.default_rng(0)
     pts = rng.uniform(-1, 1, (200, 2)) + pose[:2]
     poly = Polygon(fp.vertices_at(*pose))
-    want = np.array([poly.exterior.distance(Point(p)) * (-1 if poly.contains(Point(p)) else 1)
-                     for p in pts])
+    want = np.array(
+        [poly.exterior.distance(Point(p)) * (-1 if poly.contains(Point(p)) else 1) for p in pts]
+    )
     assert np.allclose(outline_distance(pts, fp, pose), want)
 
 
@@ -298,8 +328,26 @@ def test_cli_sample_writes_csv_and_plot(tmp_path):
 
     path.write_text(yaml.safe_dump(POLYGONS))
     csv_path, png = tmp_path / "poses.csv", tmp_path / "poses.png"
-    rc = main(["sample", str(path), "--band", "0.2", "0.6", "-n", "40", "--seed", "3",
-               "-o", str(csv_path), "--plot", str(png), "--robot", "any", "-q"])
+    rc = main(
+        [
+            "sample",
+            str(path),
+            "--band",
+            "0.2",
+            "0.6",
+            "-n",
+            "40",
+            "--seed",
+            "3",
+            "-o",
+            str(csv_path),
+            "--plot",
+            str(png),
+            "--robot",
+            "any",
+            "-q",
+        ]
+    )
     assert rc == 0
     rows = np.genfromtxt(csv_path, delimiter=",", names=True)
     assert rows.dtype.names == ("x", "y", "yaw", "value", "robot_x", "robot_y", "robot_yaw")
@@ -311,8 +359,24 @@ def test_cli_sample_writes_csv_and_plot(tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # same seed, same file
     again = tmp_path / "again.csv"
-    main(["sample", str(path), "--band", "0.2", "0.6", "-n", "40", "--seed", "3", "-o",
-          str(again), "--robot", "any", "-q"])
+    main(
+        [
+            "sample",
+            str(path),
+            "--band",
+            "0.2",
+            "0.6",
+            "-n",
+            "40",
+            "--seed",
+            "3",
+            "-o",
+            str(again),
+            "--robot",
+            "any",
+            "-q",
+        ]
+    )
     assert again.read_text() == csv_path.read_text()
 
 

@@ -13,45 +13,98 @@ HELP = "build the difficulty level map of a map file and write images and arrays
 
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
-        "dlm", help=HELP, description=HELP.capitalize() + ".",
+        "dlm",
+        help=HELP,
+        description=HELP.capitalize() + ".",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         epilog="With no output option, writes NAME_dlm.png, NAME_dlm_color.png and NAME_dlm.npz "
-               "in the current directory. Example: dlmkit dlm examples/maps/warehouse.yaml "
-               "-o warehouse.png --color warehouse_color.png")
+        "in the current directory. Example: dlmkit dlm examples/maps/warehouse.yaml "
+        "-o warehouse.png --color warehouse_color.png",
+    )
     p.add_argument("map", metavar="MAP", help="map file: dlmkit YAML or ROS map_server YAML")
     out = p.add_argument_group("outputs")
-    out.add_argument("-o", "--output", metavar="OUT.png",
-                     help="grayscale image, paper convention (white = easy, black = invalid)")
+    out.add_argument(
+        "-o",
+        "--output",
+        metavar="OUT.png",
+        help="grayscale image, paper convention (white = easy, black = invalid)",
+    )
     out.add_argument("--color", metavar="OUT.png", help="colour figure of the layers")
-    out.add_argument("--npz", metavar="OUT.npz",
-                     help="arrays distance, ddlm, bdlm, total, valid, origin, resolution")
+    out.add_argument(
+        "--npz",
+        metavar="OUT.npz",
+        help="arrays distance, ddlm, bdlm, total, valid, origin, resolution",
+    )
     out.add_argument("--ros", metavar="OUT.yaml", help="ROS map_server YAML + PNG of the layer")
-    out.add_argument("--layer", default="total", choices=("total", "ddlm", "bdlm"),
-                     help="layer written by -o and --ros")
+    out.add_argument(
+        "--layer",
+        default="total",
+        choices=("total", "ddlm", "bdlm"),
+        help="layer written by -o and --ros",
+    )
     g = p.add_argument_group("DLM options")
-    g.add_argument("--planner", default="fmm", choices=("grid", "fmm", "exact", "ompl"),
-                   help="path-length planner: 8-connected Dijkstra, fast marching, exact "
-                        "visibility, or an OMPL roadmap")
-    g.add_argument("--resolution", type=float, metavar="R",
-                   help="cell size in metres (default: the map's)")
-    g.add_argument("--footprint", default="object", choices=("object", "robot"),
-                   help="plan for the pushed object or for the robot's disc")
-    g.add_argument("--orientations", type=int, default=16, metavar="K",
-                   help="yaws tried for a polygon footprint")
-    g.add_argument("--radii", type=float, nargs="+", default=[0.1, 0.2, 0.3, 0.4],
-                   metavar="R", help="extended radii of the obstacle rings (m)")
-    g.add_argument("--obstacle-layer", default="rings", choices=("rings", "clearance"),
-                   help="ODLM as rings (paper eq. 10) or a continuous clearance ramp")
-    g.add_argument("--wall-band", type=float, default=0.05, metavar="M",
-                   help="thickness of the wall band (m)")
-    g.add_argument("--keep-wall-band", action="store_true",
-                   help="let wall-band cells be valid starts (the paper excludes them)")
-    g.add_argument("--weights", type=float, nargs=2, default=[1.0, 1.0],
-                   metavar=("W_D", "W_B"), help="weights of DDLM and BDLM in the total")
+    g.add_argument(
+        "--planner",
+        default="fmm",
+        choices=("grid", "fmm", "exact", "ompl"),
+        help="path-length planner: 8-connected Dijkstra, fast marching, exact "
+        "visibility, or an OMPL roadmap",
+    )
+    g.add_argument(
+        "--resolution", type=float, metavar="R", help="cell size in metres (default: the map's)"
+    )
+    g.add_argument(
+        "--footprint",
+        default="object",
+        choices=("object", "robot"),
+        help="plan for the pushed object or for the robot's disc",
+    )
+    g.add_argument(
+        "--orientations",
+        type=int,
+        default=16,
+        metavar="K",
+        help="yaws tried for a polygon footprint",
+    )
+    g.add_argument(
+        "--radii",
+        type=float,
+        nargs="+",
+        default=[0.1, 0.2, 0.3, 0.4],
+        metavar="R",
+        help="extended radii of the obstacle rings (m)",
+    )
+    g.add_argument(
+        "--obstacle-layer",
+        default="rings",
+        choices=("rings", "clearance"),
+        help="ODLM as rings (paper eq. 10) or a continuous clearance ramp",
+    )
+    g.add_argument(
+        "--wall-band", type=float, default=0.05, metavar="M", help="thickness of the wall band (m)"
+    )
+    g.add_argument(
+        "--keep-wall-band",
+        action="store_true",
+        help="let wall-band cells be valid starts (the paper excludes them)",
+    )
+    g.add_argument(
+        "--weights",
+        type=float,
+        nargs=2,
+        default=[1.0, 1.0],
+        metavar=("W_D", "W_B"),
+        help="weights of DDLM and BDLM in the total",
+    )
     m = p.add_argument_group("map overrides (for ROS maps)")
     m.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="goal position")
-    m.add_argument("--object-size", type=float, nargs=2, metavar=("L", "W"),
-                   help="rectangular object footprint (m)")
+    m.add_argument(
+        "--object-size",
+        type=float,
+        nargs=2,
+        metavar=("L", "W"),
+        help="rectangular object footprint (m)",
+    )
     m.add_argument("--object-radius", type=float, metavar="R", help="disc object footprint")
     m.add_argument("--robot-radius", type=float, metavar="R", help="robot disc radius")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
@@ -75,11 +128,17 @@ def load_map_from_args(args):
 
 def dlm_options(args) -> dict:
     return dict(
-        resolution=args.resolution, planner=args.planner, footprint=args.footprint,
-        orientations=args.orientations, radii=tuple(args.radii),
-        obstacle_layer=args.obstacle_layer, wall_band=args.wall_band,
+        resolution=args.resolution,
+        planner=args.planner,
+        footprint=args.footprint,
+        orientations=args.orientations,
+        radii=tuple(args.radii),
+        obstacle_layer=args.obstacle_layer,
+        wall_band=args.wall_band,
         exclude_wall_band=not args.keep_wall_band,
-        distance_weight=args.weights[0], boundary_weight=args.weights[1])
+        distance_weight=args.weights[0],
+        boundary_weight=args.weights[1],
+    )
 
 
 def run(args) -> int:
@@ -89,8 +148,11 @@ def run(args) -> int:
     outputs = [args.output, args.color, args.npz, args.ros]
     if not any(outputs):
         stem = Path(args.map).stem
-        args.output, args.color, args.npz = (f"{stem}_dlm.png", f"{stem}_dlm_color.png",
-                                             f"{stem}_dlm.npz")
+        args.output, args.color, args.npz = (
+            f"{stem}_dlm.png",
+            f"{stem}_dlm_color.png",
+            f"{stem}_dlm.npz",
+        )
     for path in (args.output, args.color, args.npz, args.ros):
         if path and not Path(path).resolve().parent.is_dir():
             raise ConfigError(f"output: directory of {path!r} does not exist; create it first")
@@ -114,9 +176,11 @@ def run(args) -> int:
         h, w = dlm.grid.shape
         import numpy as np
 
-        print(f"{m.name}: {h} x {w} cells of {dlm.resolution:g} m, {int(dlm.valid.sum()):,} "
-              f"valid starts, farthest {np.nanmax(dlm.distance):.2f} m from the goal "
-              f"({args.planner}, {elapsed:.2f} s)")
+        print(
+            f"{m.name}: {h} x {w} cells of {dlm.resolution:g} m, {int(dlm.valid.sum()):,} "
+            f"valid starts, farthest {np.nanmax(dlm.distance):.2f} m from the goal "
+            f"({args.planner}, {elapsed:.2f} s)"
+        )
         for path in written:
             print(f"  wrote {path}")
     return 0

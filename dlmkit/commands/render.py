@@ -17,33 +17,59 @@ POLICIES = ("random", "push")
 
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
-        "render", help=HELP, description=HELP.capitalize() + ". Needs the RL extra: "
-        "pip install 'dlmkit[rl]'.",
+        "render",
+        help=HELP,
+        description=HELP.capitalize() + ". Needs the RL extra: pip install 'dlmkit[rl]'.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         epilog="Example: dlmkit render examples/maps/warehouse.yaml --policy push --seed 3 "
-               "-o push.gif")
+        "-o push.gif",
+    )
     p.add_argument("map", metavar="MAP", help="map file: dlmkit YAML or ROS map_server YAML")
-    p.add_argument("--episodes", type=int, default=1, metavar="N",
-                   help="episodes, one after the other in the same file")
-    p.add_argument("-o", "--output", default="episode.gif", metavar="FILE",
-                   help="output file, .gif or .mp4")
-    p.add_argument("--policy", default="random", metavar="POLICY",
-                   help="random, push (a scripted pusher that knows the poses), or a trained "
-                        "checkpoint (runs/NAME/policy.pt or the run directory; its env "
-                        "settings are used)")
+    p.add_argument(
+        "--episodes",
+        type=int,
+        default=1,
+        metavar="N",
+        help="episodes, one after the other in the same file",
+    )
+    p.add_argument(
+        "-o", "--output", default="episode.gif", metavar="FILE", help="output file, .gif or .mp4"
+    )
+    p.add_argument(
+        "--policy",
+        default="random",
+        metavar="POLICY",
+        help="random, push (a scripted pusher that knows the poses), or a trained "
+        "checkpoint (runs/NAME/policy.pt or the run directory; its env "
+        "settings are used)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode's reset")
-    p.add_argument("--max-steps", type=int, default=None, metavar="T",
-                   help="stop each episode after T steps (default: the env's limit, 1000)")
+    p.add_argument(
+        "--max-steps",
+        type=int,
+        default=None,
+        metavar="T",
+        help="stop each episode after T steps (default: the env's limit, 1000)",
+    )
     p.add_argument("--every", type=int, default=2, metavar="K", help="draw every K-th step")
-    p.add_argument("--size", type=int, default=360, metavar="PX",
-                   help="pixels along the map's longer side")
-    p.add_argument("--fps", type=float, default=None,
-                   help="frames per second (default: real time)")
+    p.add_argument(
+        "--size", type=int, default=360, metavar="PX", help="pixels along the map's longer side"
+    )
+    p.add_argument("--fps", type=float, default=None, help="frames per second (default: real time)")
     p.add_argument("--dlm", action="store_true", help="draw the map's DLM under the scene")
-    p.add_argument("--d-success", type=float, default=None, metavar="D",
-                   help="success radius in metres (default: the env's)")
-    p.add_argument("--robot-start", choices=("near", "behind", "uniform"), default=None,
-                   help="robot start placement (default: the env's)")
+    p.add_argument(
+        "--d-success",
+        type=float,
+        default=None,
+        metavar="D",
+        help="success radius in metres (default: the env's)",
+    )
+    p.add_argument(
+        "--robot-start",
+        choices=("near", "behind", "uniform"),
+        default=None,
+        help="robot start placement (default: the env's)",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
     return p
 
@@ -54,11 +80,14 @@ def _checkpoint(spec: str) -> Path:
     if path.is_dir():
         return path
     if path.suffix != ".pt":
-        raise ConfigError(f"--policy: {spec!r} is not one of {', '.join(POLICIES)}, a "
-                          "checkpoint file (.pt) or a run directory")
+        raise ConfigError(
+            f"--policy: {spec!r} is not one of {', '.join(POLICIES)}, a "
+            "checkpoint file (.pt) or a run directory"
+        )
     if not path.is_file():
-        raise CheckpointError(f"--policy: checkpoint {spec!r} not found; check the path (e.g. "
-                              "runs/NAME/policy.pt)")
+        raise CheckpointError(
+            f"--policy: checkpoint {spec!r} not found; check the path (e.g. runs/NAME/policy.pt)"
+        )
     return path.parent
 
 
@@ -84,13 +113,16 @@ def load_trained(spec: str) -> tuple[dict, object]:
     try:
         import torch
     except ImportError:
-        raise ConfigError("--policy: loading a checkpoint needs torch; pip install "
-                          "'dlmkit[rl]'") from None
+        raise ConfigError(
+            "--policy: loading a checkpoint needs torch; pip install 'dlmkit[rl]'"
+        ) from None
     try:
         from ..rl import load_policy as load_run  # the trainer (issue 5)
     except ImportError:
-        raise CheckpointError(f"--policy: {spec!r}: this dlmkit has no trainer (dlmkit.rl) to "
-                              "read checkpoints with; use random or push") from None
+        raise CheckpointError(
+            f"--policy: {spec!r}: this dlmkit has no trainer (dlmkit.rl) to "
+            "read checkpoints with; use random or push"
+        ) from None
     config, q = load_run(run_dir)  # raises CheckpointError itself
 
     import dataclasses
@@ -100,13 +132,15 @@ def load_trained(spec: str) -> tuple[dict, object]:
 
     wanted = set(inspect.signature(PusherEnv).parameters) - {"map", "render_mode", "dlm"}
     fields = dataclasses.asdict(config) if dataclasses.is_dataclass(config) else dict(config)
-    env_kwargs = {k: (tuple(v) if isinstance(v, list) else v) for k, v in fields.items()
-                  if k in wanted}
+    env_kwargs = {
+        k: (tuple(v) if isinstance(v, list) else v) for k, v in fields.items() if k in wanted
+    }
 
     def make_policy(env):
         def act(obs):
             with torch.inference_mode():
                 return int(q(torch.as_tensor(obs, dtype=torch.float32)[None]).argmax())
+
         return act
 
     return env_kwargs, make_policy
@@ -146,16 +180,20 @@ def run(args) -> int:
         from ..envs.pusher import PusherEnv
         from ..envs.render import record_episode, write_video
     except ImportError as e:
-        raise ConfigError(f"render needs the RL extra ({e.name} is missing); pip install "
-                          "'dlmkit[rl]'") from None
+        raise ConfigError(
+            f"render needs the RL extra ({e.name} is missing); pip install 'dlmkit[rl]'"
+        ) from None
     from ..maps import load_map
 
     trained = None
     if args.policy not in POLICIES:  # a checkpoint: its env settings come with it
         trained = load_trained(args.policy)
     m = load_map(args.map)
-    kwargs = {**(trained[0] if trained else {}), "render_mode": "rgb_array",
-              "render_size": args.size}
+    kwargs = {
+        **(trained[0] if trained else {}),
+        "render_mode": "rgb_array",
+        "render_size": args.size,
+    }
     if args.d_success is not None:
         kwargs["d_success"] = args.d_success
     if args.robot_start is not None:
@@ -169,17 +207,22 @@ def run(args) -> int:
     policy = trained[1](env) if trained else load_policy(args.policy, env)
     frames = []
     for k in range(args.episodes):
-        ep_frames, info = record_episode(env, policy, seed=args.seed + k, every=args.every,
-                                         max_steps=args.max_steps)
+        ep_frames, info = record_episode(
+            env, policy, seed=args.seed + k, every=args.every, max_steps=args.max_steps
+        )
         frames += ep_frames
         if not args.quiet:
-            print(f"episode {k + 1}: {'success' if info['is_success'] else 'no success'} after "
-                  f"{info['length']} steps, return {info['return']:.3f}, robot travelled "
-                  f"{info['robot_travel']:.2f} m, object {info['object_travel']:.2f} m",
-                  file=sys.stderr)
+            print(
+                f"episode {k + 1}: {'success' if info['is_success'] else 'no success'} after "
+                f"{info['length']} steps, return {info['return']:.3f}, robot travelled "
+                f"{info['robot_travel']:.2f} m, object {info['object_travel']:.2f} m",
+                file=sys.stderr,
+            )
     fps = args.fps if args.fps is not None else 1.0 / (env.control_period * args.every)
     write_video(frames, out, fps)
     if not args.quiet:
-        print(f"wrote {out} ({len(frames)} frames, {out.stat().st_size / 1024:.0f} KiB)",
-              file=sys.stderr)
+        print(
+            f"wrote {out} ({len(frames)} frames, {out.stat().st_size / 1024:.0f} KiB)",
+            file=sys.stderr,
+        )
     return 0

@@ -74,9 +74,18 @@ class AdaptiveCurriculum:
     (1, (0.5, 1.0))
     """
 
-    def __init__(self, *, p_success: float = 0.8, n_unit: int = 500, n_c: int = 30,
-                 regions: int = 2, layer: str = "total", mode: str = "value",
-                 epsilon: tuple[float, float] = (1.0, 0.1), max_episodes: int | None = None):
+    def __init__(
+        self,
+        *,
+        p_success: float = 0.8,
+        n_unit: int = 500,
+        n_c: int = 30,
+        regions: int = 2,
+        layer: str = "total",
+        mode: str = "value",
+        epsilon: tuple[float, float] = (1.0, 0.1),
+        max_episodes: int | None = None,
+    ):
         self.p_success = check_fraction(p_success, "p_success", open_low=True)
         self.n_unit = check_int(n_unit, "n_unit")
         self.n_c = check_int(n_c, "n_c")
@@ -84,8 +93,9 @@ class AdaptiveCurriculum:
         self.layer = check_choice(layer, LAYERS, "layer")
         self.mode = check_choice(mode, MODES, "mode")
         self.epsilon = check_epsilon(epsilon)
-        self.max_episodes = None if max_episodes is None else check_int(max_episodes,
-                                                                        "max_episodes")
+        self.max_episodes = (
+            None if max_episodes is None else check_int(max_episodes, "max_episodes")
+        )
         self._pid = os.getpid()  # lets a wrapper notice a copy in another process
         self._i_ep = 0  # the paper's episode index: rewound by n_unit when a stage repeats
         self._episode = 0  # every episode recorded
@@ -137,14 +147,26 @@ class AdaptiveCurriculum:
         return sum(self._window) / self.n_c
 
     def config(self) -> dict[str, Any]:
-        return {"p_success": self.p_success, "n_unit": self.n_unit, "n_c": self.n_c,
-                "regions": self.regions, "layer": self.layer, "mode": self.mode,
-                "epsilon": list(self.epsilon), "max_episodes": self.max_episodes}
+        return {
+            "p_success": self.p_success,
+            "n_unit": self.n_unit,
+            "n_c": self.n_c,
+            "regions": self.regions,
+            "layer": self.layer,
+            "mode": self.mode,
+            "epsilon": list(self.epsilon),
+            "max_episodes": self.max_episodes,
+        }
 
     def state_dict(self) -> dict[str, Any]:
-        return pack_state(type(self).__name__, self.config(), i_ep=self._i_ep,
-                          episode=self._episode, repeats=self._repeats,
-                          window=[int(s) for s in self._window])
+        return pack_state(
+            type(self).__name__,
+            self.config(),
+            i_ep=self._i_ep,
+            episode=self._episode,
+            repeats=self._repeats,
+            window=[int(s) for s in self._window],
+        )
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         s = unpack_state(state, type(self).__name__, self.config())
@@ -154,6 +176,8 @@ class AdaptiveCurriculum:
         self._window = deque((bool(v) for v in s["window"]), maxlen=self.n_c)
 
     def __repr__(self) -> str:
-        return (f"AdaptiveCurriculum(p_success={self.p_success}, n_unit={self.n_unit}, "
-                f"n_c={self.n_c}, regions={self.regions}, stage={self.stage}, "
-                f"episode={self.episode})")
+        return (
+            f"AdaptiveCurriculum(p_success={self.p_success}, n_unit={self.n_unit}, "
+            f"n_c={self.n_c}, regions={self.regions}, stage={self.stage}, "
+            f"episode={self.episode})"
+        )

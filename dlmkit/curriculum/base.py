@@ -140,13 +140,17 @@ def unpack_state(state: Mapping[str, Any], kind: str, config: Mapping[str, Any])
         got = state.get("type") if isinstance(state, Mapping) else type(state).__name__
         raise CheckpointError(f"curriculum state: saved by {got!r}, cannot load into {kind}")
     if state.get("version") != _STATE_VERSION:
-        raise CheckpointError(f"curriculum state: version {state.get('version')!r}, this dlmkit "
-                              f"reads {_STATE_VERSION}")
+        raise CheckpointError(
+            f"curriculum state: version {state.get('version')!r}, this dlmkit "
+            f"reads {_STATE_VERSION}"
+        )
     saved = _plain(state.get("config", {}))
     if saved != _plain(config):
         diff = sorted(k for k in set(saved) | set(config) if saved.get(k) != _plain(config).get(k))
-        raise CheckpointError(f"curriculum state: settings differ in {', '.join(diff)}; build the "
-                              f"curriculum with the saved settings {saved}")
+        raise CheckpointError(
+            f"curriculum state: settings differ in {', '.join(diff)}; build the "
+            f"curriculum with the saved settings {saved}"
+        )
     return state
 
 

@@ -73,11 +73,22 @@ class GoodStartsCurriculum:
     (1, (0.25, 0.5))
     """
 
-    def __init__(self, *, bins: int = 10, low: float = 0.1, high: float = 0.9, window: int = 20,
-                 min_trials: int = 5, explore: float = 0.2, layer: str = "total",
-                 mode: str = "quantile", epsilon: tuple[float, float] = (1.0, 0.1),
-                 epsilon_episodes: int = 500, max_episodes: int | None = None,
-                 seed: int | None = None):
+    def __init__(
+        self,
+        *,
+        bins: int = 10,
+        low: float = 0.1,
+        high: float = 0.9,
+        window: int = 20,
+        min_trials: int = 5,
+        explore: float = 0.2,
+        layer: str = "total",
+        mode: str = "quantile",
+        epsilon: tuple[float, float] = (1.0, 0.1),
+        epsilon_episodes: int = 500,
+        max_episodes: int | None = None,
+        seed: int | None = None,
+    ):
         self.bins = check_int(bins, "bins")
         self.low = check_fraction(low, "low")
         self.high = check_fraction(high, "high")
@@ -86,15 +97,17 @@ class GoodStartsCurriculum:
         self.window = check_int(window, "window")
         self.min_trials = check_int(min_trials, "min_trials")
         if self.min_trials > self.window:
-            raise ConfigError(f"min_trials: {min_trials} exceeds window {window}; the rate "
-                              "would never be trusted")
+            raise ConfigError(
+                f"min_trials: {min_trials} exceeds window {window}; the rate would never be trusted"
+            )
         self.explore = check_fraction(explore, "explore")
         self.layer = check_choice(layer, LAYERS, "layer")
         self.mode = check_choice(mode, MODES, "mode")
         self.epsilon = check_epsilon(epsilon)
         self.epsilon_episodes = check_int(epsilon_episodes, "epsilon_episodes")
-        self.max_episodes = None if max_episodes is None else check_int(max_episodes,
-                                                                        "max_episodes")
+        self.max_episodes = (
+            None if max_episodes is None else check_int(max_episodes, "max_episodes")
+        )
         self.seed = seed
         self._rng = np.random.default_rng(seed)
         self._outcomes: list[deque[bool]] = [deque(maxlen=self.window) for _ in range(self.bins)]
@@ -106,8 +119,9 @@ class GoodStartsCurriculum:
 
     def rates(self) -> np.ndarray:
         """ndarray of shape (bins,): windowed success rate per bin, NaN while untrusted."""
-        return np.array([sum(o) / len(o) if len(o) >= self.min_trials else math.nan
-                         for o in self._outcomes])
+        return np.array(
+            [sum(o) / len(o) if len(o) >= self.min_trials else math.nan for o in self._outcomes]
+        )
 
     def _mastered(self) -> np.ndarray:
         # NaN >= high is False: an unknown bin is never mastered
@@ -124,8 +138,7 @@ class GoodStartsCurriculum:
     def _bin_of(self, band: Band) -> int:
         b = int(round(band[0] * self.bins))
         if not (0 <= b < self.bins and math.isclose(band[1], (b + 1) / self.bins, abs_tol=1e-9)):
-            raise ConfigError(f"band: {band} is not one of the {self.bins} bins of this "
-                              "curriculum")
+            raise ConfigError(f"band: {band} is not one of the {self.bins} bins of this curriculum")
         return b
 
     # -- protocol ---------------------------------------------------------------------------
@@ -163,8 +176,10 @@ class GoodStartsCurriculum:
     def update(self, success: bool, band: Band | None = None) -> None:
         if band is None:
             if self._last is None:
-                raise ConfigError("update: no band was handed out yet; call band() first or "
-                                  "pass the episode's band")
+                raise ConfigError(
+                    "update: no band was handed out yet; call band() first or "
+                    "pass the episode's band"
+                )
             b = self._last
         else:
             b = self._bin_of(band)
@@ -177,15 +192,29 @@ class GoodStartsCurriculum:
     # -- state ------------------------------------------------------------------------------
 
     def config(self) -> dict[str, Any]:
-        return {"bins": self.bins, "low": self.low, "high": self.high, "window": self.window,
-                "min_trials": self.min_trials, "explore": self.explore, "layer": self.layer,
-                "mode": self.mode, "epsilon": list(self.epsilon),
-                "epsilon_episodes": self.epsilon_episodes, "max_episodes": self.max_episodes}
+        return {
+            "bins": self.bins,
+            "low": self.low,
+            "high": self.high,
+            "window": self.window,
+            "min_trials": self.min_trials,
+            "explore": self.explore,
+            "layer": self.layer,
+            "mode": self.mode,
+            "epsilon": list(self.epsilon),
+            "epsilon_episodes": self.epsilon_episodes,
+            "max_episodes": self.max_episodes,
+        }
 
     def state_dict(self) -> dict[str, Any]:
-        return pack_state(type(self).__name__, self.config(), episode=self._episode,
-                          last=self._last, outcomes=[[int(s) for s in o] for o in self._outcomes],
-                          rng=self._rng.bit_generator.state)
+        return pack_state(
+            type(self).__name__,
+            self.config(),
+            episode=self._episode,
+            last=self._last,
+            outcomes=[[int(s) for s in o] for o in self._outcomes],
+            rng=self._rng.bit_generator.state,
+        )
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         s = unpack_state(state, type(self).__name__, self.config())
@@ -193,12 +222,12 @@ class GoodStartsCurriculum:
         self._last = None if s["last"] is None else int(s["last"])
         self._outcomes = [deque((bool(v) for v in o), maxlen=self.window) for o in s["outcomes"]]
         if len(self._outcomes) != self.bins:
-            raise ConfigError(f"curriculum state: {len(self._outcomes)} bins saved, "
-                              f"{self.bins} expected")
+            raise ConfigError(
+                f"curriculum state: {len(self._outcomes)} bins saved, {self.bins} expected"
+            )
         rng = np.random.default_rng()
         rng.bit_generator.state = dict(s["rng"])
         self._rng = rng
 
     def __repr__(self) -> str:
-        return (f"GoodStartsCurriculum(bins={self.bins}, stage={self.stage}, "
-                f"episode={self.episode})")
+        return f"GoodStartsCurriculum(bins={self.bins}, stage={self.stage}, episode={self.episode})"

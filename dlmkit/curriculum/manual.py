@@ -75,19 +75,28 @@ class ManualCurriculum:
     [(0.0, 0.71), (0.71, 1.0), (0.71, 1.0), (0.71, 1.0)]
     """
 
-    def __init__(self, lengths: Sequence[int], partition: str = "uniform", *,
-                 layer: str = "euclidean", mode: str = "value",
-                 epsilon: tuple[float, float] = (1.0, 0.1), epsilon_period: int | None = None):
+    def __init__(
+        self,
+        lengths: Sequence[int],
+        partition: str = "uniform",
+        *,
+        layer: str = "euclidean",
+        mode: str = "value",
+        epsilon: tuple[float, float] = (1.0, 0.1),
+        epsilon_period: int | None = None,
+    ):
         if isinstance(lengths, (str, bytes)) or not isinstance(lengths, Sequence) or not lengths:
-            raise ConfigError(f"lengths: expected a non-empty list of episode counts, got "
-                              f"{lengths!r}")
+            raise ConfigError(
+                f"lengths: expected a non-empty list of episode counts, got {lengths!r}"
+            )
         self.lengths = tuple(check_int(n, f"lengths[{i}]") for i, n in enumerate(lengths))
         self.partition = check_choice(partition, tuple(PARTITIONS), "partition")
         self.layer = check_choice(layer, LAYERS, "layer")
         self.mode = check_choice(mode, MODES, "mode")
         self.epsilon = check_epsilon(epsilon)
-        self.epsilon_period = (None if epsilon_period is None
-                               else check_int(epsilon_period, "epsilon_period"))
+        self.epsilon_period = (
+            None if epsilon_period is None else check_int(epsilon_period, "epsilon_period")
+        )
         self.bounds = tuple(partition_bounds(self.partition, len(self.lengths)))
         self._starts = (0, *accumulate(self.lengths))  # first episode of each stage, then total
         self._pid = os.getpid()  # lets a wrapper notice a copy in another process
@@ -123,13 +132,19 @@ class ManualCurriculum:
         if self.epsilon_period is None:
             n = self.stage
             return linear_epsilon(self._episode - self._starts[n], self.lengths[n], *self.epsilon)
-        return linear_epsilon(self._episode % self.epsilon_period, self.epsilon_period,
-                              *self.epsilon)
+        return linear_epsilon(
+            self._episode % self.epsilon_period, self.epsilon_period, *self.epsilon
+        )
 
     def config(self) -> dict[str, Any]:
-        return {"lengths": list(self.lengths), "partition": self.partition, "layer": self.layer,
-                "mode": self.mode, "epsilon": list(self.epsilon),
-                "epsilon_period": self.epsilon_period}
+        return {
+            "lengths": list(self.lengths),
+            "partition": self.partition,
+            "layer": self.layer,
+            "mode": self.mode,
+            "epsilon": list(self.epsilon),
+            "epsilon_period": self.epsilon_period,
+        }
 
     def state_dict(self) -> dict[str, Any]:
         return pack_state(type(self).__name__, self.config(), episode=self._episode)
@@ -138,8 +153,10 @@ class ManualCurriculum:
         self._episode = int(unpack_state(state, type(self).__name__, self.config())["episode"])
 
     def __repr__(self) -> str:
-        return (f"ManualCurriculum({list(self.lengths)}, {self.partition!r}, layer={self.layer!r},"
-                f" stage={self.stage}, episode={self.episode})")
+        return (
+            f"ManualCurriculum({list(self.lengths)}, {self.partition!r}, layer={self.layer!r},"
+            f" stage={self.stage}, episode={self.episode})"
+        )
 
 
 class NoCurriculum(ManualCurriculum):
@@ -159,10 +176,23 @@ class NoCurriculum(ManualCurriculum):
     ((0.0, 1.0), False)
     """
 
-    def __init__(self, episodes: int = 1000, *, layer: str = "total", mode: str = "value",
-                 epsilon: tuple[float, float] = (1.0, 0.1), epsilon_period: int | None = None):
-        super().__init__((check_int(episodes, "episodes"),), "uniform", layer=layer, mode=mode,
-                         epsilon=epsilon, epsilon_period=epsilon_period)
+    def __init__(
+        self,
+        episodes: int = 1000,
+        *,
+        layer: str = "total",
+        mode: str = "value",
+        epsilon: tuple[float, float] = (1.0, 0.1),
+        epsilon_period: int | None = None,
+    ):
+        super().__init__(
+            (check_int(episodes, "episodes"),),
+            "uniform",
+            layer=layer,
+            mode=mode,
+            epsilon=epsilon,
+            epsilon_period=epsilon_period,
+        )
 
     def config(self) -> dict[str, Any]:
         cfg = super().config()

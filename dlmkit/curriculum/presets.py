@@ -77,12 +77,14 @@ def preset(name: str, **overrides: Any) -> Curriculum:
         return NoCurriculum(**{"episodes": _EPISODES, "epsilon_period": _N_UNIT, **overrides})
     if key in ("PP1", "PP2"):
         p = 0.8 if key == "PP1" else 0.9
-        return AdaptiveCurriculum(**{"p_success": p, "n_unit": _N_UNIT, "n_c": 30, "regions": 2,
-                                     **overrides})
+        return AdaptiveCurriculum(
+            **{"p_success": p, "n_unit": _N_UNIT, "n_c": 30, "regions": 2, **overrides}
+        )
     if key == "GS":
         return GoodStartsCurriculum(**{"max_episodes": _EPISODES, **overrides})
     for code, partition in PARTITION_CODES.items():
-        if isinstance(key, str) and key.startswith(code) and key[len(code):] in LENGTH_CODES:
-            return ManualCurriculum(LENGTH_CODES[key[len(code):]], partition, **overrides)
-    raise ConfigError(f"curriculum: unknown preset {name!r}; choose one of "
-                      f"{', '.join(preset_names())}")
+        if isinstance(key, str) and key.startswith(code) and key[len(code) :] in LENGTH_CODES:
+            return ManualCurriculum(LENGTH_CODES[key[len(code) :]], partition, **overrides)
+    raise ConfigError(
+        f"curriculum: unknown preset {name!r}; choose one of {', '.join(preset_names())}"
+    )

@@ -248,8 +248,7 @@ class HubSync(gymnasium.vector.VectorWrapper):
         super().__init__(env)
         self.hub = hub
 
-    def reset(self, *, seed: int | list[int] | None = None,
-              options: dict[str, Any] | None = None):
+    def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
         out = self.env.reset(seed=seed, options=options)
         self.hub.sync()
         return out
@@ -294,22 +293,32 @@ class CurriculumWrapper(gymnasium.Wrapper):
     ``curriculum_band`` (low, high).
     """
 
-    def __init__(self, env: gymnasium.Env, sampler: StartSampler, curriculum: Any, *,
-                 place_robot: bool = True, robot_options: Mapping[str, Any] | None = None,
-                 tries: int = 20):
+    def __init__(
+        self,
+        env: gymnasium.Env,
+        sampler: StartSampler,
+        curriculum: Any,
+        *,
+        place_robot: bool = True,
+        robot_options: Mapping[str, Any] | None = None,
+        tries: int = 20,
+    ):
         super().__init__(env)
         if isinstance(curriculum, CurriculumHub):
             raise ConfigError("curriculum: pass hub.client(i), not the hub itself")
         if not (hasattr(curriculum, "band") and hasattr(curriculum, "update")):
-            raise ConfigError(f"curriculum: {curriculum!r} has no band()/update(); pass a "
-                              "dlmkit curriculum or a CurriculumHub client")
+            raise ConfigError(
+                f"curriculum: {curriculum!r} has no band()/update(); pass a "
+                "dlmkit curriculum or a CurriculumHub client"
+            )
         owner = getattr(curriculum, "_pid", None)
         if owner is not None and owner != os.getpid():
             warnings.warn(
                 f"CurriculumWrapper: the curriculum was created in process {owner} and copied "
                 f"into process {os.getpid()}; its updates will not reach the original. With "
                 "subprocess vector envs, pass CurriculumHub(curriculum, n).client(i) instead",
-                stacklevel=2)
+                stacklevel=2,
+            )
         self.sampler = sampler
         self.curriculum = curriculum
         self.place_robot = bool(place_robot)
@@ -325,9 +334,15 @@ class CurriculumWrapper(gymnasium.Wrapper):
         if not self.place_robot:
             obj = self.sampler.sample(band[0], band[1], layer=layer, mode=mode, rng=self._rng)
             return tuple(float(v) for v in obj), None
-        obj, robot = self.sampler.sample_pair(band[0], band[1], layer=layer, mode=mode,
-                                              rng=self._rng, tries=self.tries,
-                                              **self.robot_options)
+        obj, robot = self.sampler.sample_pair(
+            band[0],
+            band[1],
+            layer=layer,
+            mode=mode,
+            rng=self._rng,
+            tries=self.tries,
+            **self.robot_options,
+        )
         return tuple(float(v) for v in obj), tuple(float(v) for v in robot)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

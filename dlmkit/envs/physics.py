@@ -34,7 +34,12 @@ from shapely.geometry import Polygon, box
 from ..maps import Footprint, Map
 
 __all__ = [
-    "PhysicsConfig", "PushScene", "friction_points", "convex_pieces", "wall_pieces", "GRAVITY",
+    "PhysicsConfig",
+    "PushScene",
+    "friction_points",
+    "convex_pieces",
+    "wall_pieces",
+    "GRAVITY",
 ]
 
 GRAVITY = 9.81
@@ -96,19 +101,31 @@ class PhysicsConfig:
         from ..errors import ConfigError
 
         if int(self.substeps) != self.substeps or self.substeps < 1:
-            raise ConfigError(f"substeps: must be a positive integer, got {self.substeps!r}; "
-                              "use 10")
-        if not self.max_travel > 0 or int(self.max_refine) != self.max_refine or \
-                self.max_refine < 1:
-            raise ConfigError(f"max_travel, max_refine: need max_travel > 0 and an integer "
-                              f"max_refine >= 1, got {self.max_travel!r}, {self.max_refine!r}")
+            raise ConfigError(
+                f"substeps: must be a positive integer, got {self.substeps!r}; use 10"
+            )
+        if (
+            not self.max_travel > 0
+            or int(self.max_refine) != self.max_refine
+            or self.max_refine < 1
+        ):
+            raise ConfigError(
+                f"max_travel, max_refine: need max_travel > 0 and an integer "
+                f"max_refine >= 1, got {self.max_travel!r}, {self.max_refine!r}"
+            )
         if self.friction_points not in (1, 4):
             raise ConfigError(f"friction_points: must be 1 or 4, got {self.friction_points!r}")
         if not 0 < self.contact_correction < 1:
-            raise ConfigError(f"contact_correction: must lie in (0, 1), got "
-                              f"{self.contact_correction!r}")
-        for name in ("floor_friction", "contact_friction", "collision_slop", "drive_force",
-                     "drive_torque"):
+            raise ConfigError(
+                f"contact_correction: must lie in (0, 1), got {self.contact_correction!r}"
+            )
+        for name in (
+            "floor_friction",
+            "contact_friction",
+            "collision_slop",
+            "drive_force",
+            "drive_torque",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ConfigError(f"{name}: must be a finite number >= 0, got {value!r}")
@@ -268,14 +285,18 @@ class PushScene:
 
         static = space.static_body
         thickness = max(1.0, 2.0 * max(m.robot.radius, m.object.radius))
-        statics: list[pymunk.Shape] = [pymunk.Poly(static, [tuple(p) for p in piece])
-                                       for piece in wall_pieces(m.boundary, thickness)]
+        statics: list[pymunk.Shape] = [
+            pymunk.Poly(static, [tuple(p) for p in piece])
+            for piece in wall_pieces(m.boundary, thickness)
+        ]
         for o in m.obstacles:
             if o.is_circle:
                 statics.append(pymunk.Circle(static, o.radius, o.center))
             else:
-                statics += [pymunk.Poly(static, [tuple(p) for p in piece])
-                            for piece in convex_pieces(o.parts)]
+                statics += [
+                    pymunk.Poly(static, [tuple(p) for p in piece])
+                    for piece in convex_pieces(o.parts)
+                ]
         for s in statics:
             s.friction, s.elasticity, s.collision_type = mu, 0.0, _STATIC
         space.add(*statics)
@@ -391,8 +412,10 @@ class PushScene:
             a = robot.angle
             control.velocity = (v * cos(a), v * sin(a))
             step(dt)
-        return (self._robot_hit or self.robot_contacts > 0,
-                self._object_hit or self.object_contacts > 0,
-                self._touched or self.push_contacts > 0)
+        return (
+            self._robot_hit or self.robot_contacts > 0,
+            self._object_hit or self.object_contacts > 0,
+            self._touched or self.push_contacts > 0,
+        )
 
     _fresh = True

@@ -20,7 +20,13 @@ __all__ = ["PusherEnv", "ACTIONS", "WAREHOUSE", "warehouse_map", "OBJECT_STARTS"
 
 #: Action names in index order; (forward sign, turn sign) for each.
 ACTIONS: tuple[tuple[str, int, int], ...] = (
-    ("F", 1, 0), ("B", -1, 0), ("FL", 1, 1), ("FR", 1, -1), ("BL", -1, 1), ("BR", -1, -1))
+    ("F", 1, 0),
+    ("B", -1, 0),
+    ("FL", 1, 1),
+    ("FR", 1, -1),
+    ("BL", -1, 1),
+    ("BR", -1, -1),
+)
 
 #: The paper's warehouse (Table 2, Fig. 5), as a map dict; see ``examples/maps/warehouse.yaml``.
 
@@ -30,8 +36,11 @@ CONTACT_MODES = ("replace", "add")
 CONTACT_BODIES = ("both", "robot")
 # Where a robot placement finds no free pose (e.g. "behind" an object whose back is at a wall),
 # the next one is tried.
-_FALLBACKS = {"near": ("near", "uniform"), "behind": ("behind", "near", "uniform"),
-              "uniform": ("uniform",)}
+_FALLBACKS = {
+    "near": ("near", "uniform"),
+    "behind": ("behind", "near", "uniform"),
+    "uniform": ("uniform",),
+}
 
 _MAX_TRIES = 2000  # rejection-sampling attempts before a start pose is declared impossible
 _maps: dict[str, Map] = {}
@@ -59,8 +68,7 @@ def _resolve_map(m: Map | str | os.PathLike | None) -> Map:
         if key not in _maps:  # one Map per file, so several envs share one DLM
             _maps[key] = load_map(path)
         return _maps[key]
-    raise ConfigError(f"map: expected a Map, a path to a map YAML or None, got "
-                      f"{type(m).__name__}")
+    raise ConfigError(f"map: expected a Map, a path to a map YAML or None, got {type(m).__name__}")
 
 
 def _cached_dlm(m: Map):
@@ -325,10 +333,15 @@ class PusherEnv(gym.Env):
     ):
         self.map = _resolve_map(map)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ConfigError(f"render_mode: {render_mode!r} is not supported; use None or "
-                              "'rgb_array'")
-        for name, value in (("control_period", control_period), ("d_success", d_success),
-                            ("linear_speed", linear_speed), ("angular_speed", angular_speed)):
+            raise ConfigError(
+                f"render_mode: {render_mode!r} is not supported; use None or 'rgb_array'"
+            )
+        for name, value in (
+            ("control_period", control_period),
+            ("d_success", d_success),
+            ("linear_speed", linear_speed),
+            ("angular_speed", angular_speed),
+        ):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"{name}: must be a positive number, got {value!r}")
         if int(max_steps) != max_steps or max_steps < 1:
@@ -336,15 +349,15 @@ class PusherEnv(gym.Env):
         if contact_mode not in CONTACT_MODES:
             raise ConfigError(f"contact_mode: {contact_mode!r} is not one of {CONTACT_MODES}")
         if contact_bodies not in CONTACT_BODIES:
-            raise ConfigError(f"contact_bodies: {contact_bodies!r} is not one of "
-                              f"{CONTACT_BODIES}")
+            raise ConfigError(f"contact_bodies: {contact_bodies!r} is not one of {CONTACT_BODIES}")
         if object_start not in OBJECT_STARTS:
             raise ConfigError(f"object_start: {object_start!r} is not one of {OBJECT_STARTS}")
         if robot_start not in ROBOT_STARTS:
             raise ConfigError(f"robot_start: {robot_start!r} is not one of {ROBOT_STARTS}")
         if stall_steps is not None and (int(stall_steps) != stall_steps or stall_steps < 1):
-            raise ConfigError(f"stall_steps: must be a positive integer or None, got "
-                              f"{stall_steps!r}")
+            raise ConfigError(
+                f"stall_steps: must be a positive integer or None, got {stall_steps!r}"
+            )
         self.render_mode = render_mode
         self.control_period = float(control_period)
         self.d_success = float(d_success)
@@ -379,8 +392,9 @@ class PusherEnv(gym.Env):
         high6 = np.array([dmax, 1, 1, dmax, 1, 1], np.float32)
         low6 = np.array([0, -1, -1, 0, -1, -1], np.float32)
         self.observation_space = spaces.Box(np.tile(low6, 3), np.tile(high6, 3), dtype=np.float32)
-        self._commands = [(sv * self.linear_speed, sw * self.angular_speed)
-                          for _, sv, sw in ACTIONS]
+        self._commands = [
+            (sv * self.linear_speed, sw * self.angular_speed) for _, sv, sw in ACTIONS
+        ]
         self._goal = (float(m.goal[0]), float(m.goal[1]))
 
         self.scene = PushScene(m, self.physics, self.control_period)
@@ -422,8 +436,19 @@ class PusherEnv(gym.Env):
         self._d_og = math.hypot(gx - ox, gy - oy)
         return rx, ry, ox, oy, a, ob.angle
 
-    def _info(self, success: bool, collision: bool, touching: bool, stalled: bool,
-              rx: float, ry: float, ra: float, ox: float, oy: float, oa: float) -> dict:
+    def _info(
+        self,
+        success: bool,
+        collision: bool,
+        touching: bool,
+        stalled: bool,
+        rx: float,
+        ry: float,
+        ra: float,
+        ox: float,
+        oy: float,
+        oa: float,
+    ) -> dict:
         return {
             "is_success": success,
             "collision": collision,
@@ -441,31 +466,43 @@ class PusherEnv(gym.Env):
 
     # ------------------------------------------------------------------ gymnasium API
 
-    def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
-              ) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         options = dict(options or {})
         unknown = set(options) - {"object_pose", "robot_pose", "band"}
         if unknown:
-            raise ConfigError(f"reset options: unknown key(s) {sorted(unknown)}; use "
-                              "object_pose, robot_pose or band")
-        robot_pose = (_pose(options["robot_pose"], "robot_pose")
-                      if options.get("robot_pose") is not None else None)
+            raise ConfigError(
+                f"reset options: unknown key(s) {sorted(unknown)}; use "
+                "object_pose, robot_pose or band"
+            )
+        robot_pose = (
+            _pose(options["robot_pose"], "robot_pose")
+            if options.get("robot_pose") is not None
+            else None
+        )
         if options.get("object_pose") is not None:
             object_pose = _pose(options["object_pose"], "object_pose")
             if not self._object_checker.is_free(*object_pose):
-                raise ConfigError(f"options['object_pose']: {object_pose} puts the object in a "
-                                  "wall or an obstacle or outside the boundary; pick a free pose")
+                raise ConfigError(
+                    f"options['object_pose']: {object_pose} puts the object in a "
+                    "wall or an obstacle or outside the boundary; pick a free pose"
+                )
         else:
             band = options.get("band")
             object_pose = self._draw_object(band, robot_pose)
         if robot_pose is not None:
             if not self._robot_checker.is_free(*robot_pose):
-                raise ConfigError(f"options['robot_pose']: {robot_pose} puts the robot in a "
-                                  "wall or an obstacle or outside the boundary; pick a free pose")
+                raise ConfigError(
+                    f"options['robot_pose']: {robot_pose} puts the robot in a "
+                    "wall or an obstacle or outside the boundary; pick a free pose"
+                )
             if self._robot_gap(robot_pose[0], robot_pose[1], object_pose) < 0:
-                raise ConfigError(f"options['robot_pose']: {robot_pose} overlaps the object at "
-                                  f"{object_pose}; move the robot away from it")
+                raise ConfigError(
+                    f"options['robot_pose']: {robot_pose} overlaps the object at "
+                    f"{object_pose}; move the robot away from it"
+                )
             placement = "given"
         else:
             robot_pose, placement = self._draw_robot(object_pose)
@@ -499,11 +536,15 @@ class PusherEnv(gym.Env):
         if success:
             reward = self.success_reward
         else:
-            shaping = (self.robot_object_weight * (d_ro - self._d_ro)
-                       + self.object_goal_weight * (d_og - self._d_og))
+            shaping = self.robot_object_weight * (d_ro - self._d_ro) + self.object_goal_weight * (
+                d_og - self._d_og
+            )
             if collision:
-                reward = (-self.contact_penalty if self.contact_mode == "replace"
-                          else shaping - self.contact_penalty)
+                reward = (
+                    -self.contact_penalty
+                    if self.contact_mode == "replace"
+                    else shaping - self.contact_penalty
+                )
             else:
                 reward = shaping
         stalled = False
@@ -525,11 +566,17 @@ class PusherEnv(gym.Env):
         if self._renderer is None:
             from .render import Renderer
 
-            self._renderer = Renderer(self.map, size=self.render_size, d_success=self.d_success,
-                                      background=self.render_background)
+            self._renderer = Renderer(
+                self.map,
+                size=self.render_size,
+                d_success=self.d_success,
+                background=self.render_background,
+            )
         s = self.scene
-        return self._renderer.frame((s.robot.position.x, s.robot.position.y, s.robot.angle),
-                                    (s.object.position.x, s.object.position.y, s.object.angle))
+        return self._renderer.frame(
+            (s.robot.position.x, s.robot.position.y, s.robot.angle),
+            (s.object.position.x, s.object.position.y, s.object.angle),
+        )
 
     def close(self) -> None:
         self._renderer = None
@@ -563,14 +610,17 @@ class PusherEnv(gym.Env):
         for _ in range(_MAX_TRIES):
             if band is not None or self.object_start == "dlm":
                 low, high = (0.0, 1.0) if band is None else _number_pair(band, "options['band']")
-                pose = tuple(float(v) for v in self._dlm_sampler().sample(
-                    low, high, rng=self.np_random))
+                pose = tuple(
+                    float(v) for v in self._dlm_sampler().sample(low, high, rng=self.np_random)
+                )
             else:
                 pose = self._free_object_pose()
             if robot_pose is None or self._robot_gap(robot_pose[0], robot_pose[1], pose) >= 0:
                 return pose  # type: ignore[return-value]
-        raise SamplingError("no object start pose clear of the given robot_pose; move the robot "
-                            "or pass object_pose too")
+        raise SamplingError(
+            "no object start pose clear of the given robot_pose; move the robot "
+            "or pass object_pose too"
+        )
 
     def _free_object_pose(self) -> tuple[float, float, float]:
         x0, y0, x1, y1 = self.map.bounds
@@ -580,18 +630,23 @@ class PusherEnv(gym.Env):
             yaw = rng.uniform(-math.pi, math.pi)
             if self._object_checker.is_free(x, y, yaw):
                 return float(x), float(y), float(yaw)
-        raise SamplingError(f"{self.map.name}: no collision-free object pose found in "
-                            f"{_MAX_TRIES} tries; the object may not fit in the map")
+        raise SamplingError(
+            f"{self.map.name}: no collision-free object pose found in "
+            f"{_MAX_TRIES} tries; the object may not fit in the map"
+        )
 
-    def _draw_robot(self, object_pose: tuple[float, float, float]
-                    ) -> tuple[tuple[float, float, float], str]:
+    def _draw_robot(
+        self, object_pose: tuple[float, float, float]
+    ) -> tuple[tuple[float, float, float], str]:
         """A robot pose for ``object_pose`` and the placement that gave it."""
         for mode in _FALLBACKS[self.robot_start]:
             pose = getattr(self, f"_robot_{mode}")(object_pose)
             if pose is not None:
                 return pose, mode
-        raise SamplingError(f"{self.map.name}: no free robot pose next to the object at "
-                            f"{object_pose}; the map may be too tight for the robot")
+        raise SamplingError(
+            f"{self.map.name}: no free robot pose next to the object at "
+            f"{object_pose}; the map may be too tight for the robot"
+        )
 
     def _robot_ok(self, x: float, y: float, object_pose) -> bool:
         return self._robot_gap(x, y, object_pose) > 0 and self._robot_checker.is_free(x, y)
@@ -603,8 +658,9 @@ class PusherEnv(gym.Env):
         rng = self.np_random
         for _ in range(_MAX_TRIES // 4):
             x, y = ox + rng.uniform(-reach, reach), oy + rng.uniform(-reach, reach)
-            if lo <= self._outline_distance(x, y, object_pose) <= hi and \
-                    self._robot_ok(x, y, object_pose):
+            if lo <= self._outline_distance(x, y, object_pose) <= hi and self._robot_ok(
+                x, y, object_pose
+            ):
                 return float(x), float(y), float(rng.uniform(-math.pi, math.pi))
         return None
 

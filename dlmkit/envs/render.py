@@ -48,8 +48,10 @@ def _dlm_image(background: Any) -> tuple[np.ndarray, tuple[float, float, float, 
                 img = np.where(np.isfinite(img), 255.0 * (1.0 - np.nan_to_num(img)), 0.0)
             img = np.repeat(img.astype(np.uint8)[..., None], 3, axis=2)
         if img.ndim != 3 or img.shape[2] != 3:
-            raise ConfigError(f"render_background: expected a DifficultyMap or an image of shape "
-                              f"(H, W) or (H, W, 3), got shape {img.shape}")
+            raise ConfigError(
+                f"render_background: expected a DifficultyMap or an image of shape "
+                f"(H, W) or (H, W, 3), got shape {img.shape}"
+            )
         img = img.astype(np.uint8)
     return img, extent
 
@@ -99,8 +101,14 @@ class Renderer:
             tx = (ex[0] - x0) * self.ppm
             ty = (y1 - ex[3]) * self.ppm
             warp = np.array([[sx, 0, tx], [0, sy, ty]], np.float64)
-            floor = cv2.warpAffine(bg, warp, (w, h), flags=cv2.INTER_NEAREST,
-                                   borderMode=cv2.BORDER_CONSTANT, borderValue=_FLOOR)
+            floor = cv2.warpAffine(
+                bg,
+                warp,
+                (w, h),
+                flags=cv2.INTER_NEAREST,
+                borderMode=cv2.BORDER_CONSTANT,
+                borderValue=_FLOOR,
+            )
         else:
             floor = np.empty_like(img)
             floor[:] = _FLOOR
@@ -108,14 +116,27 @@ class Renderer:
         cv2.polylines(img, [self._px(m.boundary)], True, _OUTSIDE, 2, cv2.LINE_AA, _SHIFT)
         for o in m.obstacles:
             if o.is_circle:
-                cv2.circle(img, tuple(self._px(np.array([o.center]))[0]),
-                           int(o.radius * self.ppm * _SCALE), _OBSTACLE, -1, cv2.LINE_AA, _SHIFT)
+                cv2.circle(
+                    img,
+                    tuple(self._px(np.array([o.center]))[0]),
+                    int(o.radius * self.ppm * _SCALE),
+                    _OBSTACLE,
+                    -1,
+                    cv2.LINE_AA,
+                    _SHIFT,
+                )
             else:
                 cv2.fillPoly(img, [self._px(o.vertices)], _OBSTACLE, cv2.LINE_AA, _SHIFT)
         goal = tuple(self._px(np.array([m.goal]))[0])
         cv2.circle(img, goal, int(d_success * self.ppm * _SCALE), _GOAL, 2, cv2.LINE_AA, _SHIFT)
-        cv2.drawMarker(img, tuple(int(round(v / _SCALE)) for v in goal), _GOAL,
-                       cv2.MARKER_CROSS, max(5, int(0.15 * self.ppm)), 2)
+        cv2.drawMarker(
+            img,
+            tuple(int(round(v / _SCALE)) for v in goal),
+            _GOAL,
+            cv2.MARKER_CROSS,
+            max(5, int(0.15 * self.ppm)),
+            2,
+        )
         self.background = img
         self._cv2 = cv2
 
@@ -134,8 +155,9 @@ class Renderer:
         ox, oy, oyaw = object_pose
         if fp.is_disc:
             centre = tuple(self._px(np.array([[ox, oy]]))[0])
-            cv2.circle(img, centre, int(fp.radius * self.ppm * _SCALE), _OBJECT, -1, cv2.LINE_AA,
-                       _SHIFT)
+            cv2.circle(
+                img, centre, int(fp.radius * self.ppm * _SCALE), _OBJECT, -1, cv2.LINE_AA, _SHIFT
+            )
         else:
             poly = self._px(fp.vertices_at(ox, oy, oyaw))
             cv2.fillPoly(img, [poly], _OBJECT, cv2.LINE_AA, _SHIFT)
@@ -145,8 +167,9 @@ class Renderer:
         centre = tuple(self._px(np.array([[rx, ry]]))[0])
         tip = tuple(self._px(np.array([[rx + r * math.cos(ryaw), ry + r * math.sin(ryaw)]]))[0])
         cv2.circle(img, centre, int(r * self.ppm * _SCALE), _ROBOT, -1, cv2.LINE_AA, _SHIFT)
-        cv2.line(img, centre, tip, (255, 255, 255), max(1, int(0.03 * self.ppm)), cv2.LINE_AA,
-                 _SHIFT)
+        cv2.line(
+            img, centre, tip, (255, 255, 255), max(1, int(0.03 * self.ppm)), cv2.LINE_AA, _SHIFT
+        )
         return img
 
 
@@ -189,8 +212,9 @@ def _write_mp4(frames: Sequence[np.ndarray], path: Path, fps: float) -> None:
     h, w = frames[0].shape[:2]
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), fps, (w, h))
     if not writer.isOpened():
-        raise ConfigError("output: cannot write MP4 here; pip install imageio-ffmpeg, or write "
-                          "a .gif")
+        raise ConfigError(
+            "output: cannot write MP4 here; pip install imageio-ffmpeg, or write a .gif"
+        )
     for f in frames:
         writer.write(np.ascontiguousarray(f[..., ::-1]))
     writer.release()
@@ -247,15 +271,22 @@ def push_policy(env) -> Callable[[np.ndarray], int]:
         side = 1.0 if lateral >= 0 else -1.0
         reach = base.map.object.radius + base.map.robot.radius + 0.15
         at = along if abs(lateral) < 0.9 * reach else -back
-        return steer(rx, ry, ryaw, ox + at * ux - side * reach * uy,
-                     oy + at * uy + side * reach * ux)
+        return steer(
+            rx, ry, ryaw, ox + at * ux - side * reach * uy, oy + at * uy + side * reach * ux
+        )
 
     return act
 
 
-def record_episode(env, policy: Callable[[np.ndarray], int], *, seed: int | None = None,
-                   options: dict | None = None, every: int = 1,
-                   max_steps: int | None = None) -> tuple[list[np.ndarray], dict]:
+def record_episode(
+    env,
+    policy: Callable[[np.ndarray], int],
+    *,
+    seed: int | None = None,
+    options: dict | None = None,
+    every: int = 1,
+    max_steps: int | None = None,
+) -> tuple[list[np.ndarray], dict]:
     """Run one episode, rendering every ``every``-th step (the first and last always).
 
     Returns

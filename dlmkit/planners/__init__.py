@@ -33,8 +33,7 @@ def planner_names() -> list[str]:
 
 def _planner(name: str) -> Callable[..., np.ndarray]:
     if name not in PLANNERS:
-        raise ConfigError(f"planner: unknown planner {name!r}; choose one of "
-                          f"{', '.join(PLANNERS)}")
+        raise ConfigError(f"planner: unknown planner {name!r}; choose one of {', '.join(PLANNERS)}")
     return importlib.import_module(PLANNERS[name]).distance_field
 
 

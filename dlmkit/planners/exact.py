@@ -95,7 +95,8 @@ def free_region(m: Map, cs: CSpace) -> Polygon:
             return orient(part, 1.0)  # exterior CCW, holes CW: free space on the left
     raise PlanningError(
         f"goal: {list(m.goal)} is not free for the {cs.footprint.kind} footprint of radius "
-        f"{cs.footprint.radius:.3g} m; move the goal farther from obstacles and walls")
+        f"{cs.footprint.radius:.3g} m; move the goal farther from obstacles and walls"
+    )
 
 
 class _Rings:
@@ -124,18 +125,21 @@ class _Rings:
         self.a = self.xy  # edge i runs from vertex i to vertex next[i]
         self.b = self.xy[self.next]
         # each ring laid out twice in a row, for runs that wrap (see _chains)
-        self.twice = np.concatenate([np.r_[np.arange(lo, hi), np.arange(lo, hi)]
-                                     for lo, hi in self.spans])
+        self.twice = np.concatenate(
+            [np.r_[np.arange(lo, hi), np.arange(lo, hi)] for lo, hi in self.spans]
+        )
         block = np.concatenate([[2 * lo] * (2 * (hi - lo)) for lo, hi in self.spans])
         self.block_lo = block
-        self.block_hi = block + np.repeat([2 * (hi - lo) for lo, hi in self.spans],
-                                          [2 * (hi - lo) for lo, hi in self.spans])
+        self.block_hi = block + np.repeat(
+            [2 * (hi - lo) for lo, hi in self.spans], [2 * (hi - lo) for lo, hi in self.spans]
+        )
         self.pos1 = np.concatenate([2 * lo + np.arange(hi - lo) for lo, hi in self.spans])
         self.pos2 = self.pos1 + np.concatenate([[hi - lo] * (hi - lo) for lo, hi in self.spans])
 
 
-def _visibility_graph(src: np.ndarray, lo: np.ndarray, hi: np.ndarray, region: Polygon,
-                      tol: float) -> csr_matrix:
+def _visibility_graph(
+    src: np.ndarray, lo: np.ndarray, hi: np.ndarray, region: Polygon, tol: float
+) -> csr_matrix:
     """Sparse graph of the mutually visible sources that a shortest path can use, weighted by
     Euclidean length.
 
@@ -173,8 +177,9 @@ def _visibility_graph(src: np.ndarray, lo: np.ndarray, hi: np.ndarray, region: P
 def _segment_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distance from the origin to each segment a -> b (arrays of shape (n, 2))."""
     e = b - a
-    t = np.clip(-np.einsum("ij,ij->i", a, e) / np.maximum(np.einsum("ij,ij->i", e, e), 1e-300),
-                0.0, 1.0)
+    t = np.clip(
+        -np.einsum("ij,ij->i", a, e) / np.maximum(np.einsum("ij,ij->i", e, e), 1e-300), 0.0, 1.0
+    )
     return np.hypot(a[:, 0] + t * e[:, 0], a[:, 1] + t * e[:, 1])
 
 
@@ -185,9 +190,18 @@ def _fan(v: np.ndarray, t0: float, width: float, far: float) -> np.ndarray:
     return np.vstack([v, v + far * np.c_[np.cos(t), np.sin(t)]])
 
 
-def _shadows(v: np.ndarray, a: np.ndarray, b: np.ndarray, start: np.ndarray, end: np.ndarray,
-             before: np.ndarray, after: np.ndarray, far: float, shrink: float,
-             px: float) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+def _shadows(
+    v: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    start: np.ndarray,
+    end: np.ndarray,
+    before: np.ndarray,
+    after: np.ndarray,
+    far: float,
+    shrink: float,
+    px: float,
+) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
     """Convex polygons that cover the union of the shadows of edges a -> b seen from v, less a
     margin of ``shrink`` along the union's boundary.
 
@@ -244,10 +258,15 @@ def _shadows(v: np.ndarray, a: np.ndarray, b: np.ndarray, start: np.ndarray, end
         with np.errstate(divide="ignore", invalid="ignore"):
             x12 = f1 + (g1 / (g1 - g2))[:, None] * (f2 - f1)
         in1, in2 = g1 >= 0.0, g2 >= 0.0
-        quad = np.where((in1 & in2)[:, None, None], np.stack([x01, f1, f2, x20], axis=1),
-                        np.where((in1 & ~in2)[:, None, None],
-                                 np.stack([x01, f1, x12, x12], axis=1),
-                                 np.stack([x12, f2, x20, x20], axis=1)))
+        quad = np.where(
+            (in1 & in2)[:, None, None],
+            np.stack([x01, f1, f2, x20], axis=1),
+            np.where(
+                (in1 & ~in2)[:, None, None],
+                np.stack([x01, f1, x12, x12], axis=1),
+                np.stack([x12, f2, x20, x20], axis=1),
+            ),
+        )
         nonempty = in1 | in2
         simple = nonempty & ~clip_s & ~clip_e
         out.extend(quad[simple])
@@ -260,8 +279,11 @@ def _shadows(v: np.ndarray, a: np.ndarray, b: np.ndarray, start: np.ndarray, end
             near = vx * nx + vy * ny + level[i]
             poly = [tuple(p) for p in quad[q]]
             # the exact piece: beyond the edge's line, inside the piece's two rays
-            planes = [(nx, ny, near - shrink), (-s0, c0, -s0 * vx + c0 * vy),
-                      (s1, -c1, s1 * vx - c1 * vy)]
+            planes = [
+                (nx, ny, near - shrink),
+                (-s0, c0, -s0 * vx + c0 * vy),
+                (s1, -c1, s1 * vx - c1 * vy),
+            ]
             for side, on in (("s", clip_s[q]), ("e", clip_e[q])):
                 if not on or len(poly) < 3:
                     continue
@@ -272,8 +294,9 @@ def _shadows(v: np.ndarray, a: np.ndarray, b: np.ndarray, start: np.ndarray, end
                     dx, dy = float(end[i, 0]), float(end[i, 1])
                     hx, hy, hc = dy, -dx, dy * vx - dx * vy
                 # the margin left out along the ray is decided exactly, cell by cell
-                strip = _clip(_clip(_clip(tri, nx, ny, near - shrink), hx, hy, hc),
-                              -hx, -hy, -hc - margin)
+                strip = _clip(
+                    _clip(_clip(tri, nx, ny, near - shrink), hx, hy, hc), -hx, -hy, -hc - margin
+                )
                 if len(strip) >= 3:
                     strips.append(np.array(strip))
                     exact.append(np.array(planes + [(hx, hy, hc)]))
@@ -328,8 +351,9 @@ def _chains(front: np.ndarray, phi: np.ndarray, rings: _Rings) -> tuple[np.ndarr
     return first, last, before, after
 
 
-def _fill(mask: np.ndarray, polys: list[np.ndarray], grid: Grid, offset: tuple[int, int],
-          value: int) -> None:
+def _fill(
+    mask: np.ndarray, polys: list[np.ndarray], grid: Grid, offset: tuple[int, int], value: int
+) -> None:
     """Fill convex polygons (world coordinates) into ``mask``, whose top-left cell is
     ``offset`` = (row, col) of the grid."""
     if not polys:
@@ -404,8 +428,9 @@ def distance_field(m: Map, cs: CSpace, *, prune: bool = True) -> np.ndarray:
     grown = region.buffer(tol)
     shapely.prepare(grown)
     x0, y0 = grid.origin
-    corners = np.array([[x0, y0], [x0 + w * res, y0], [x0, y0 + h * res],
-                        [x0 + w * res, y0 + h * res]])
+    corners = np.array(
+        [[x0, y0], [x0 + w * res, y0], [x0, y0 + h * res], [x0 + w * res, y0 + h * res]]
+    )
     elen = np.linalg.norm(rings.b - rings.a, axis=1)
     coo = graph.tocoo()
     for s in np.argsort(dist, kind="stable"):
@@ -414,8 +439,7 @@ def distance_field(m: Map, cs: CSpace, *, prune: bool = True) -> np.ndarray:
             break
         v = src[s]
         far = 2.0 * float(np.max(np.linalg.norm(corners - v, axis=1))) + 1.0
-        cones = [None] if (s == 0 or not prune) else _cones(s, v, ds, dist, coo, src, lo[s],
-                                                           hi[s])
+        cones = [None] if (s == 0 or not prune) else _cones(s, v, ds, dist, coo, src, lo[s], hi[s])
         if not cones:
             continue
         if s != 0:  # the vertex, the edge that ends at v, and the edge that leaves v
@@ -443,12 +467,19 @@ def distance_field(m: Map, cs: CSpace, *, prune: bool = True) -> np.ndarray:
                 edges = (rel <= width + 1e-12) | (rel + phi >= _TWO_PI - 1e-12)
                 # a facing edge across the whole cone hides all beyond its far end: the cone
                 # (and the edges worth casting) stop at the nearest such end
-                across = edges & ((rel + phi >= _TWO_PI + width) | ((rel <= 1e-12)
-                                                                     & (phi >= width)))
+                across = edges & (
+                    (rel + phi >= _TWO_PI + width) | ((rel <= 1e-12) & (phi >= width))
+                )
                 reach = far
                 if across.any():
-                    reach = float(np.min(np.maximum(np.hypot(ra[across, 0], ra[across, 1]),
-                                                    np.hypot(rb[across, 0], rb[across, 1]))))
+                    reach = float(
+                        np.min(
+                            np.maximum(
+                                np.hypot(ra[across, 0], ra[across, 1]),
+                                np.hypot(rb[across, 0], rb[across, 1]),
+                            )
+                        )
+                    )
                     edges &= _segment_distance(ra, rb) <= reach
                     reach = min(far, (reach + 2.0 * res) / math.cos(_PIECE / 2))
                 poly = _fan(v, t0, width, reach)
@@ -477,16 +508,32 @@ def distance_field(m: Map, cs: CSpace, *, prune: bool = True) -> np.ndarray:
             de_ = np.where(open_e[:, None], de_, np.nan)
             ds_ /= np.linalg.norm(ds_, axis=1)[:, None]
             de_ /= np.linalg.norm(de_, axis=1)[:, None]
-            polys, strips, exact = _shadows(v, rings.a[sel], rings.b[sel], ds_, de_,
-                                            swept_before[sel], swept_after[sel], far,
-                                            _SHRINK * res, res)
+            polys, strips, exact = _shadows(
+                v,
+                rings.a[sel],
+                rings.b[sel],
+                ds_,
+                de_,
+                swept_before[sel],
+                swept_after[sel],
+                far,
+                _SHRINK * res,
+                res,
+            )
             if s != 0:
                 ends = (first, last, swept_before, swept_after, phi_all)
-                wp, ws, we = _wedge(v, lo[s], hi[s],
-                                    _chain_end(v, rings, front, ends, rings.prev[before], after,
-                                               before, at_start=True),
-                                    _chain_end(v, rings, front, ends, after_next, after, before,
-                                               at_start=False), far, _SHRINK * res, res)
+                wp, ws, we = _wedge(
+                    v,
+                    lo[s],
+                    hi[s],
+                    _chain_end(
+                        v, rings, front, ends, rings.prev[before], after, before, at_start=True
+                    ),
+                    _chain_end(v, rings, front, ends, after_next, after, before, at_start=False),
+                    far,
+                    _SHRINK * res,
+                    res,
+                )
                 polys += wp
                 strips += ws
                 exact += we
@@ -504,8 +551,7 @@ def distance_field(m: Map, cs: CSpace, *, prune: bool = True) -> np.ndarray:
                 keep = np.ones(rr.size, bool)
                 if cone is not None:
                     # OpenCV fills a little outside the fan; keep only cells exactly inside it
-                    keep = ((d0[0] * dy - d0[1] * dx >= -tol)
-                            & (dx * d1[1] - dy * d1[0] >= -tol))
+                    keep = (d0[0] * dy - d0[1] * dx >= -tol) & (dx * d1[1] - dy * d1[0] >= -tol)
                 cand = ds + np.hypot(dx, dy)
                 keep &= cand < best[r0 + rr, c0 + cc]
                 if not exact_test and exact:
@@ -536,13 +582,20 @@ def _band(region: Polygon, grid: Grid) -> np.ndarray:
     band = np.zeros(grid.shape, np.uint8)
     rings = [np.asarray(r.coords) for r in (region.exterior, *region.interiors)]
     pts = [np.rint(grid.to_pixels(r) * _SCALE).astype(np.int32) for r in rings]
-    cv2.polylines(band, pts, True, 1, thickness=2 * _BAND + 1, lineType=cv2.LINE_8,
-                  shift=_SHIFT)
+    cv2.polylines(band, pts, True, 1, thickness=2 * _BAND + 1, lineType=cv2.LINE_8, shift=_SHIFT)
     return band
 
 
-def _cones(s: int, v: np.ndarray, ds: float, dist: np.ndarray, coo, src: np.ndarray,
-           lo: np.ndarray, hi: np.ndarray) -> list[tuple[float, float]]:
+def _cones(
+    s: int,
+    v: np.ndarray,
+    ds: float,
+    dist: np.ndarray,
+    coo,
+    src: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+) -> list[tuple[float, float]]:
     """Cones (start angle, CCW width) of cells for which source s can be the last bend.
 
     A shortest path bends at v around v's obstacle wedge: coming from a tight predecessor p, it
@@ -572,8 +625,17 @@ def _cones(s: int, v: np.ndarray, ds: float, dist: np.ndarray, coo, src: np.ndar
     return [c for c in out if c[1] > 0.0]
 
 
-def _chain_end(v: np.ndarray, rings: _Rings, front: np.ndarray, ends: tuple, edge: int,
-               after: int, before: int, *, at_start: bool) -> np.ndarray | None:
+def _chain_end(
+    v: np.ndarray,
+    rings: _Rings,
+    front: np.ndarray,
+    ends: tuple,
+    edge: int,
+    after: int,
+    before: int,
+    *,
+    at_start: bool,
+) -> np.ndarray | None:
     """For a chain of facing edges that runs into the wedge at v through ``edge``: the unit
     direction from v to its other, open end, if the chain sweeps at most a right angle
     (else NaN: too far to matter, or no open end); None if ``edge`` does not face v."""
@@ -593,9 +655,16 @@ def _chain_end(v: np.ndarray, rings: _Rings, front: np.ndarray, ends: tuple, edg
     return d / np.linalg.norm(d)
 
 
-def _wedge(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, chain_lo: np.ndarray | None,
-           chain_hi: np.ndarray | None, far: float, shrink: float,
-           px: float) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+def _wedge(
+    v: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    chain_lo: np.ndarray | None,
+    chain_hi: np.ndarray | None,
+    far: float,
+    shrink: float,
+    px: float,
+) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
     """The obstacle's own wedge at a reflex vertex v, as convex pieces.
 
     The wedge runs CCW from ``lo`` = prev - v to ``hi`` = next - v. Both sides move inwards by
@@ -620,13 +689,19 @@ def _wedge(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, chain_lo: np.ndarray |
     out = [_fan(apex, a_lo, width, far)]
     vx, vy = float(v[0]), float(v[1])
     # exact wedge: CCW of lo and CW of hi (it is narrower than pi)
-    planes = np.array([(-u_lo[1], u_lo[0], -u_lo[1] * vx + u_lo[0] * vy),
-                       (u_hi[1], -u_hi[0], u_hi[1] * vx - u_hi[0] * vy)])
+    planes = np.array(
+        [
+            (-u_lo[1], u_lo[0], -u_lo[1] * vx + u_lo[0] * vy),
+            (u_hi[1], -u_hi[0], u_hi[1] * vx - u_hi[0] * vy),
+        ]
+    )
     sector = [tuple(p) for p in _fan(v, a_lo, width, far)]
     margin = shrink + _OVERFILL * px
     strips, exact = [], []
-    for chain, side, u, n, ccw in ((chain_lo, lo, u_lo, n_lo, True),
-                                   (chain_hi, hi, u_hi, n_hi, False)):
+    for chain, side, u, n, ccw in (
+        (chain_lo, lo, u_lo, n_lo, True),
+        (chain_hi, hi, u_hi, n_hi, False),
+    ):
         hx, hy, hc = planes[0] if ccw else planes[1]
         if chain is None:  # a shrunk side: decide its margin exactly, cell by cell
             strip = _clip(_clip(sector, hx, hy, hc), -hx, -hy, -hc - margin)

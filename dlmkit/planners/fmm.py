@@ -34,8 +34,7 @@ def reachable(free: np.ndarray, cell: tuple[int, int]) -> np.ndarray:
     return labels == labels[cell]
 
 
-def subdivision(grid: Grid, fine_cell: float = FINE_CELL,
-                max_cells: int = MAX_FINE_CELLS) -> int:
+def subdivision(grid: Grid, fine_cell: float = FINE_CELL, max_cells: int = MAX_FINE_CELLS) -> int:
     """The odd number k of sub-cells per cell side for marching: the smallest with
     ``resolution / k <= fine_cell``, reduced while the fine grid would exceed ``max_cells``.
 
@@ -52,8 +51,7 @@ def subdivision(grid: Grid, fine_cell: float = FINE_CELL,
     return k
 
 
-def _march(m: Map, grid: Grid, free: np.ndarray, order: int, seed_radius: float
-           ) -> np.ndarray:
+def _march(m: Map, grid: Grid, free: np.ndarray, order: int, seed_radius: float) -> np.ndarray:
     cell = goal_cell_of(m, grid, free)
     region = reachable(free, cell)
     xs, ys = grid.centers()
@@ -69,16 +67,18 @@ def _march(m: Map, grid: Grid, free: np.ndarray, order: int, seed_radius: float
 def goal_cell_of(m: Map, grid: Grid, free: np.ndarray) -> tuple[int, int]:
     i, j = grid.cell_of(*m.goal)
     if not free[i, j]:  # the goal's own cell is blocked on the fine grid: take a free neighbour
-        near = np.argwhere(free[max(i - 1, 0):i + 2, max(j - 1, 0):j + 2])
+        near = np.argwhere(free[max(i - 1, 0) : i + 2, max(j - 1, 0) : j + 2])
         if len(near) == 0:
-            raise ConfigError("planner fmm: the goal cell is blocked on the marching grid; "
-                              "use subdivide=1")
+            raise ConfigError(
+                "planner fmm: the goal cell is blocked on the marching grid; use subdivide=1"
+            )
         i, j = int(near[0][0]) + max(i - 1, 0), int(near[0][1]) + max(j - 1, 0)
     return i, j
 
 
-def distance_field(m: Map, cs: CSpace, *, order: int = 2, seed_radius: float = 3.0,
-                   subdivide: int | None = None) -> np.ndarray:
+def distance_field(
+    m: Map, cs: CSpace, *, order: int = 2, seed_radius: float = 3.0, subdivide: int | None = None
+) -> np.ndarray:
     """Fast-marching path length (m) from every free cell to the goal.
 
     Parameters
@@ -116,5 +116,5 @@ def distance_field(m: Map, cs: CSpace, *, order: int = 2, seed_radius: float = 3
     fine = Grid(cs.grid.origin, cs.grid.resolution / k, (h * k, w * k))
     fine_cs = build_cspace(m, fine, cs.footprint, len(cs.yaws), wall_band=0.0)
     field = _march(m, fine, fine_cs.free, order, seed_radius)
-    centre = field[k // 2::k, k // 2::k]
+    centre = field[k // 2 :: k, k // 2 :: k]
     return np.where(cs.free, centre, np.nan)

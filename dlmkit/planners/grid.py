@@ -33,7 +33,8 @@ def goal_cell(m: Map, cs: CSpace) -> tuple[int, int]:
         raise PlanningError(
             f"goal: the {shape} does not fit at the goal {list(m.goal)} at any of "
             f"{len(cs.yaws)} yaws; move the goal away from walls and obstacles, or plan for "
-            "the robot's disc (footprint='robot')")
+            "the robot's disc (footprint='robot')"
+        )
     return i, j
 
 
@@ -44,7 +45,7 @@ def _allowed_steps(free: np.ndarray):
     pad[1:-1, 1:-1] = free
 
     def shifted(di: int, dj: int) -> np.ndarray:
-        return pad[1 + di:h + 1 + di, 1 + dj:w + 1 + dj]
+        return pad[1 + di : h + 1 + di, 1 + dj : w + 1 + dj]
 
     for di, dj in _STEPS:
         ok = free & shifted(di, dj)
@@ -86,8 +87,9 @@ def distance_field(m: Map, cs: CSpace, **options) -> np.ndarray:
         rows.append(index.ravel()[src])
         cols.append(index.ravel()[dst])
         weights.append(np.full(len(src), res * (math.sqrt(2) if di and dj else 1.0)))
-    graph = csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-                       shape=(n, n))
+    graph = csr_matrix(
+        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+    )
     dist = dijkstra(graph, directed=False, indices=index[gi, gj])
     out = np.full((h, w), np.nan)
     cx, cy = cs.grid.cell_center(gi, gj)
@@ -96,8 +98,9 @@ def distance_field(m: Map, cs: CSpace, **options) -> np.ndarray:
     return out
 
 
-def astar(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
-          resolution: float) -> float:
+def astar(
+    free: np.ndarray, start: tuple[int, int], goal: tuple[int, int], resolution: float
+) -> float:
     """Length (m) of the A* path between two cells on the 8-connected grid (inf if none)."""
     h, w = free.shape
     gi, gj = goal
@@ -148,7 +151,13 @@ def astar_per_cell(m: Map, cs: CSpace, cells: np.ndarray | None = None) -> np.nd
         cells = np.argwhere(free)
     cx, cy = cs.grid.cell_center(*goal)
     last = math.hypot(cx - m.goal[0], cy - m.goal[1])
-    out = np.array([astar(free, (int(i), int(j)), goal, cs.grid.resolution) + last
-                    if free[i, j] else math.inf for i, j in cells])
+    out = np.array(
+        [
+            astar(free, (int(i), int(j)), goal, cs.grid.resolution) + last
+            if free[i, j]
+            else math.inf
+            for i, j in cells
+        ]
+    )
     out[~np.isfinite(out)] = np.nan
     return out

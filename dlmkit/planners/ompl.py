@@ -83,8 +83,7 @@ class _RoadmapPlanner:
     seed : int
     """
 
-    def __init__(self, m: Map, footprint: Footprint, goal_yaws: np.ndarray, step: float,
-                 seed: int):
+    def __init__(self, m: Map, footprint: Footprint, goal_yaws: np.ndarray, step: float, seed: int):
         from ompl import base as ob
         from ompl import geometric as og
         from ompl import util as ou
@@ -119,14 +118,17 @@ class _RoadmapPlanner:
         # the allocator must not refer to self: OMPL keeps it, and a cycle through C++ is
         # never collected (nanobind then reports leaks at exit)
         self.si.setValidStateSamplerAllocator(
-            lambda si: _make_sampler(ob, si, lo, hi, rng, is_free, se2))
+            lambda si: _make_sampler(ob, si, lo, hi, rng, is_free, se2)
+        )
         self.si.setup()
-        self.goals = [g for g in (self._state(*m.goal, yaw) for yaw in goal_yaws)
-                      if self.si.isValid(g)]
+        self.goals = [
+            g for g in (self._state(*m.goal, yaw) for yaw in goal_yaws) if self.si.isValid(g)
+        ]
         if not self.goals:
             raise PlanningError(
                 f"goal: {list(m.goal)} is not free for the {footprint.kind} footprint of radius "
-                f"{footprint.radius:.3g} m at any yaw; move the goal farther from obstacles")
+                f"{footprint.radius:.3g} m at any yaw; move the goal farther from obstacles"
+            )
         self.pdef = ob.ProblemDefinition(self.si)
         self.pdef.setStartAndGoalStates(self.goals[0], self.goals[0])
         self.pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(self.si))
@@ -152,8 +154,9 @@ class _RoadmapPlanner:
         else:
             prm = self.prm
             # growRoadmap draws only from our sampler, in this thread: reproducible
-            self.prm.growRoadmapPtc(ob.PlannerTerminationCondition(
-                lambda: prm.milestoneCount() >= milestones))
+            self.prm.growRoadmapPtc(
+                ob.PlannerTerminationCondition(lambda: prm.milestoneCount() >= milestones)
+            )
 
     def export(self) -> _Roadmap:
         """Copy the roadmap into numpy and join the goal states to it."""
@@ -186,8 +189,13 @@ class _RoadmapPlanner:
         src = np.r_[src, np.array(extra_src, np.int64)]
         dst = np.r_[dst, np.array(extra_dst, np.int64)]
         del states, pd  # PlannerData states point into the planner: drop them first
-        return _Roadmap(pose[:, :2].copy(), pose[:, 2].copy() if self.se2 else None, src, dst,
-                        np.arange(n, n + len(self.goals)))
+        return _Roadmap(
+            pose[:, :2].copy(),
+            pose[:, 2].copy() if self.se2 else None,
+            src,
+            dst,
+            np.arange(n, n + len(self.goals)),
+        )
 
 
 def _make_sampler(ob, si, lo, hi, rng, is_free, se2: bool):
@@ -231,7 +239,7 @@ def _segments_free(free: np.ndarray, grid: Grid, a: np.ndarray, b: np.ndarray) -
         idx = np.flatnonzero(bucket == size)
         t = np.linspace(0.0, 1.0, size, endpoint=False)
         for lo in range(0, idx.size, max(1, _CHUNK // size)):
-            part = idx[lo:lo + max(1, _CHUNK // size)]
+            part = idx[lo : lo + max(1, _CHUNK // size)]
             pts = a[part, None, :] + t[None, :, None] * (b[part] - a[part])[:, None, :]
             rr, cc = grid.cells_of(pts.reshape(-1, 2))
             ok = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
@@ -253,7 +261,7 @@ def _answer_cells(cs: CSpace, xy: np.ndarray, cost: np.ndarray, k: int) -> np.nd
     rows, cols = np.nonzero(free)
     xs, ys = grid.centers()
     for lo in range(0, rows.size, _CELL_BATCH):  # batches bound the memory at fine grids
-        rr, cc = rows[lo:lo + _CELL_BATCH], cols[lo:lo + _CELL_BATCH]
+        rr, cc = rows[lo : lo + _CELL_BATCH], cols[lo : lo + _CELL_BATCH]
         cells = np.c_[xs[cc], ys[rr]]
         todo = np.arange(len(cells))
         for kk in (k, 4 * k):
@@ -297,9 +305,16 @@ def _fill_missing(out: np.ndarray, free: np.ndarray, grid: Grid) -> None:
     out[rr, cc] = out[ni[rr, cc], nj[rr, cc]] + gap[rr, cc] * grid.resolution
 
 
-def distance_field(m: Map, cs: CSpace, *, milestones: int = 1000,
-                   build_time: float | None = None, k: int = 10, seed: int = 0,
-                   step: float | None = None) -> np.ndarray:
+def distance_field(
+    m: Map,
+    cs: CSpace,
+    *,
+    milestones: int = 1000,
+    build_time: float | None = None,
+    k: int = 10,
+    seed: int = 0,
+    step: float | None = None,
+) -> np.ndarray:
     """Path length (m) from every free cell centre to ``m.goal`` over one OMPL PRM* roadmap.
 
     Parameters
@@ -345,11 +360,11 @@ def distance_field(m: Map, cs: CSpace, *, milestones: int = 1000,
     (True, 0.0, True)
     """
     if build_time is None and not (isinstance(milestones, (int, np.integer)) and milestones > 0):
-        raise ConfigError(f"milestones: must be a positive integer, got {milestones!r}; "
-                          "try 1000")
+        raise ConfigError(f"milestones: must be a positive integer, got {milestones!r}; try 1000")
     if build_time is not None and not (math.isfinite(build_time) and build_time > 0):
-        raise ConfigError(f"build_time: must be a positive number of seconds, got "
-                          f"{build_time!r}; try 2.0")
+        raise ConfigError(
+            f"build_time: must be a positive number of seconds, got {build_time!r}; try 2.0"
+        )
     if not (isinstance(k, (int, np.integer)) and k > 0):
         raise ConfigError(f"k: must be a positive integer, got {k!r}; try 10")
     fp = cs.footprint
@@ -357,8 +372,9 @@ def distance_field(m: Map, cs: CSpace, *, milestones: int = 1000,
         step = min(0.05, 0.5 * fp.inradius)
     if not (math.isfinite(step) and step > 0):
         raise ConfigError(f"step: must be a positive number of metres, got {step!r}; try 0.05")
-    roadmap = _build_roadmap(m, fp, _goal_yaws(cs), float(step), int(seed), int(milestones),
-                             build_time)
+    roadmap = _build_roadmap(
+        m, fp, _goal_yaws(cs), float(step), int(seed), int(milestones), build_time
+    )
     w = np.hypot(*(roadmap.xy[roadmap.src] - roadmap.xy[roadmap.dst]).T)
     n = len(roadmap.xy)
     graph = csr_matrix((w, (roadmap.src, roadmap.dst)), shape=(n, n))
@@ -366,8 +382,15 @@ def distance_field(m: Map, cs: CSpace, *, milestones: int = 1000,
     return _answer_cells(cs, roadmap.xy, cost, int(k))
 
 
-def _build_roadmap(m: Map, footprint: Footprint, goal_yaws: np.ndarray, step: float, seed: int,
-                   milestones: int, build_time: float | None) -> _Roadmap:
+def _build_roadmap(
+    m: Map,
+    footprint: Footprint,
+    goal_yaws: np.ndarray,
+    step: float,
+    seed: int,
+    milestones: int,
+    build_time: float | None,
+) -> _Roadmap:
     """Run the OMPL part in its own frame, so no OMPL object outlives it."""
     planner = _RoadmapPlanner(m, footprint, goal_yaws, step, seed)
     planner.build(milestones, build_time)
