@@ -14,6 +14,7 @@ __all__ = [
     "PlanningError",
     "SamplingError",
     "CheckpointError",
+    "TrainingError",
 ]
 
 
@@ -49,3 +50,7 @@ class SamplingError(DlmkitError):
 
 class CheckpointError(DlmkitError):
     """A run directory or checkpoint is missing or inconsistent."""
+
+
+class TrainingError(DlmkitError):
+    """Training cannot go on, e.g. because the loss became NaN."""

@@ -110,14 +110,13 @@ def load_trained(spec: str) -> tuple[dict, object]:
         If torch is not installed.
     """
     run_dir = _checkpoint(spec)
+    import importlib.util
+
+    if importlib.util.find_spec("torch") is None:
+        raise ConfigError("--policy: loading a checkpoint needs torch; pip install 'dlmkit[rl]'")
     try:
-        import torch
-    except ImportError:
-        raise ConfigError(
-            "--policy: loading a checkpoint needs torch; pip install 'dlmkit[rl]'"
-        ) from None
-    try:
-        from ..rl import load_policy as load_run  # the trainer (issue 5)
+        from ..rl import greedy_policy
+        from ..rl import load_policy as load_run
     except ImportError:
         raise CheckpointError(
             f"--policy: {spec!r}: this dlmkit has no trainer (dlmkit.rl) to "
@@ -137,11 +136,7 @@ def load_trained(spec: str) -> tuple[dict, object]:
     }
 
     def make_policy(env):
-        def act(obs):
-            with torch.inference_mode():
-                return int(q(torch.as_tensor(obs, dtype=torch.float32)[None]).argmax())
-
-        return act
+        return greedy_policy(q)
 
     return env_kwargs, make_policy
 

@@ -1,0 +1,82 @@
+"""``dlmkit eval RUN``: the paper's test of a trained policy (objects started anywhere)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+__all__ = ["add_parser", "run"]
+
+HELP = "test a trained policy: successes / total with a 95%% interval, travelled distances"
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "eval",
+        help=HELP,
+        description=HELP.capitalize().replace("%%", "%") + ". Writes "
+        "eval.json into each run directory.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        epilog="Example: dlmkit eval runs/pp1-s0 runs/nc-s0 --episodes 200 --json",
+    )
+    p.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run directories of dlmkit train")
+    p.add_argument("--episodes", type=int, default=200, help="test episodes (paper: 200)")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=12345,
+        help="seed of the test starts (the same for every run tested with it)",
+    )
+    p.add_argument(
+        "--band",
+        type=float,
+        nargs=2,
+        default=[0.0, 1.0],
+        metavar=("LOW", "HIGH"),
+        help="band of the total DLM to start in; 0 1 is anywhere (the paper's test)",
+    )
+    p.add_argument(
+        "--random",
+        action="store_true",
+        help="test a uniformly random policy with the run's env settings (baseline)",
+    )
+    p.add_argument(
+        "--epsilon", type=float, default=0.0, help="share of random actions in the test (0: greedy)"
+    )
+    p.add_argument(
+        "--best",
+        action="store_true",
+        help="test best_policy.pt (the best greedy test during training, runs "
+        "with --eval-every) instead of the final policy",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object per run")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..errors import ConfigError
+    from ..rl.evaluate import evaluate
+
+    if args.episodes < 1:
+        raise ConfigError(f"--episodes: must be >= 1, got {args.episodes}")
+    for path in args.runs:
+        res = evaluate(
+            path,
+            episodes=args.episodes,
+            seed=args.seed,
+            band=tuple(args.band),
+            random_policy=args.random,
+            epsilon=args.epsilon,
+            policy="best" if args.best else "final",
+        )
+        if args.json:
+            print(json.dumps(res))
+        else:
+            print(
+                f"{path}: {res['successes']}/{res['total']} = {res['success_rate']:.3f} "
+                f"[95% {res['ci_low']:.3f}, {res['ci_high']:.3f}]; mean travel robot "
+                f"{res['robot_travel']:.2f} m, object {res['object_travel']:.2f} m"
+            )
+        sys.stdout.flush()
+    return 0

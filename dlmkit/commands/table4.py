@@ -1,0 +1,279 @@
+"""``dlmkit table4``: train, test and tabulate curriculum presets over seeds (the paper's
+Table 4), one run after another, resuming whatever was left unfinished."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+
+__all__ = ["add_parser", "run", "collect"]
+
+HELP = "run the paper's Table 4 presets over seeds and tabulate their test success"
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    from ..rl.config import SETTINGS, add_config_arguments
+
+    p = sub.add_parser(
+        "table4",
+        help=HELP,
+        description="Train, test and tabulate curriculum presets over "
+        "seeds (the paper's Table 4). Runs go one after another into OUT/SETTING-PRESET-sSEED; "
+        "finished runs are kept, unfinished ones resumed, so the command can be re-run after "
+        "an interruption. Writes OUT/table.md, table.csv and table.json.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        epilog="Example: dlmkit table4 --presets NC PP1 --seeds 0 1 2 --setting tuned "
+        "--out runs/table4",
+    )
+    p.add_argument("--out", default="runs/table4", help="directory of the runs and the table")
+    p.add_argument(
+        "--presets",
+        nargs="+",
+        default=["NC", "PP1"],
+        metavar="NAME",
+        help="curriculum presets (ALL: NC, the 24 manual ones, PP1, PP2)",
+    )
+    p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], metavar="S")
+    p.add_argument("--setting", default="tuned", choices=tuple(SETTINGS))
+    p.add_argument(
+        "--test-episodes", type=int, default=200, help="test episodes per run (paper: 200)"
+    )
+    p.add_argument(
+        "--test-seed",
+        type=int,
+        default=12345,
+        help="seed of the test starts (the same for every run)",
+    )
+    p.add_argument(
+        "--best",
+        action="store_true",
+        help="also test each run's best_policy.pt (runs trained with --eval-every) "
+        "and tabulate it as PRESET/best",
+    )
+    p.add_argument(
+        "--test-epsilon",
+        type=float,
+        default=0.0,
+        metavar="EPS",
+        help="also test the final policy with this share of random actions and "
+        "tabulate it as PRESET/epsEPS (the greedy policy can loop where a "
+        "little noise escapes)",
+    )
+    p.add_argument(
+        "--collect", action="store_true", help="only tabulate what is already trained and tested"
+    )
+    add_config_arguments(p, skip=("setting", "curriculum", "seed"))
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..curriculum import preset_names
+
+    names = [n.upper() for n in args.presets]
+    if names == ["ALL"]:
+        names = [n for n in preset_names() if n != "GS"]
+    known = set(preset_names())
+    bad = [n for n in names if n not in known and not n.lower().startswith("band:")]
+    if bad:
+        raise ConfigError(
+            f"--presets: unknown {', '.join(bad)}; choose from {', '.join(preset_names())} or ALL"
+        )
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.collect:
+        import signal
+
+        from ..rl.config import config_changes, setting
+        from ..rl.evaluate import evaluate
+        from ..rl.train import train
+
+        signal.signal(signal.SIGTERM, _raise_interrupt)
+        changes = config_changes(args)
+        for name in names:
+            for seed in args.seeds:
+                d = out / f"{args.setting}-{name}-s{seed}"
+                if not (d / "policy.pt").exists():
+                    resume = (d / "checkpoint.pt").exists()
+                    print(
+                        f"table4: {'resuming' if resume else 'training'} {d}",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+                    if resume:
+                        train(None, d, resume=True)
+                    else:
+                        cfg = setting(args.setting, curriculum=name, seed=seed, **changes)
+                        train(cfg, d)
+                for policy, eps, file in _tests(args):
+                    if policy == "best" and not (d / "best_policy.pt").exists():
+                        continue
+                    if not (d / file).exists() or _stale(d / file, args):
+                        res = evaluate(
+                            d,
+                            episodes=args.test_episodes,
+                            seed=args.test_seed,
+                            policy=policy,
+                            epsilon=eps,
+                        )
+                        print(
+                            f"table4: {d.name} ({file}): {res['successes']}/{res['total']}",
+                            file=sys.stderr,
+                            flush=True,
+                        )
+    rows = []
+    for _, _, file in _tests(args):
+        rows += collect(out, names, args.seeds, args.setting, file=file)
+    _write(out, rows)
+    print((out / "table.md").read_text())
+    return 0
+
+
+def _tests(args: argparse.Namespace) -> list[tuple[str, float, str]]:
+    """(policy, test epsilon, result file) of every test asked for."""
+    tests = [("final", 0.0, "eval.json")]
+    if args.best:
+        tests.append(("best", 0.0, "best-eval.json"))
+    if args.test_epsilon > 0:
+        tests.append(("final", args.test_epsilon, f"eps{args.test_epsilon:g}-eval.json"))
+    return tests
+
+
+def _stale(f: Path, args: argparse.Namespace) -> bool:
+    """The saved test used another number of episodes or test seed."""
+    saved = json.loads(f.read_text())
+    return saved.get("total") != args.test_episodes or saved.get("test_seed") != args.test_seed
+
+
+def collect(
+    out: Path, names: list[str], seeds: list[int], setting: str, file: str = "eval.json"
+) -> list[dict[str, Any]]:
+    """Per preset: every seed's test result and their aggregate (mean of the per-seed rates
+    with a t interval over seeds, and the pooled successes with a Wilson interval)."""
+    from ..rl.evaluate import wilson_interval
+
+    rows = []
+    for name in names:
+        runs = []
+        for seed in seeds:
+            f = out / f"{setting}-{name}-s{seed}" / file
+            if f.exists():
+                runs.append(json.loads(f.read_text()))
+        if not runs:
+            continue
+        rates = [r["success_rate"] for r in runs]
+        s, n = sum(r["successes"] for r in runs), sum(r["total"] for r in runs)
+        mean = sum(rates) / len(rates)
+        half = _t95(len(rates)) * _sd(rates) / math.sqrt(len(rates)) if len(rates) > 1 else math.nan
+        lo, hi = wilson_interval(s, n)
+        rows.append(
+            {
+                "preset": name if file == "eval.json" else f"{name}/{file[:-10]}",
+                "setting": setting,
+                "seeds": [r["seed"] for r in runs],
+                "per_seed": [f"{r['successes']}/{r['total']}" for r in runs],
+                "mean_rate": mean,
+                "seed_ci": [mean - half, mean + half],
+                "pooled": f"{s}/{n}",
+                "pooled_rate": s / n,
+                "pooled_ci": [lo, hi],
+                "robot_travel": sum(r["robot_travel"] for r in runs) / len(runs),
+                "object_travel": sum(r["object_travel"] for r in runs) / len(runs),
+                "train_episodes": [r.get("train_episodes") for r in runs],
+                "wall_time_min": [round((r.get("train_wall_time") or 0) / 60, 1) for r in runs],
+            }
+        )
+    return rows
+
+
+def _sd(x: list[float]) -> float:
+    m = sum(x) / len(x)
+    return math.sqrt(sum((v - m) ** 2 for v in x) / (len(x) - 1))
+
+
+def _t95(n: int) -> float:
+    """Two-sided 95 % Student t quantile for n - 1 degrees of freedom (n <= 11 tabulated)."""
+    table = {
+        2: 12.706,
+        3: 4.303,
+        4: 3.182,
+        5: 2.776,
+        6: 2.571,
+        7: 2.447,
+        8: 2.365,
+        9: 2.306,
+        10: 2.262,
+        11: 2.228,
+    }
+    return table.get(n, 1.96)
+
+
+def _write(out: Path, rows: list[dict[str, Any]]) -> None:
+    import csv
+
+    from ..io import atomic_path
+
+    lines = [
+        "| preset | setting | per seed | mean rate (95 % CI over seeds) | pooled (Wilson "
+        "95 %) | robot / object travel (m) | episodes | wall time (min) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lo, hi = r["seed_ci"]
+        ci = f"[{lo:.2f}, {hi:.2f}]" if math.isfinite(lo) else "(one seed)"
+        plo, phi = r["pooled_ci"]
+        lines.append(
+            f"| {r['preset']} | {r['setting']} | {', '.join(r['per_seed'])} | "
+            f"{r['mean_rate']:.3f} {ci} | {r['pooled']} = {r['pooled_rate']:.3f} "
+            f"[{plo:.3f}, {phi:.3f}] | {r['robot_travel']:.1f} / {r['object_travel']:.1f} | "
+            f"{', '.join(str(e) for e in r['train_episodes'])} | "
+            f"{', '.join(str(w) for w in r['wall_time_min'])} |"
+        )
+    with atomic_path(out / "table.md") as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+    with atomic_path(out / "table.json") as tmp:
+        tmp.write_text(json.dumps(rows, indent=2) + "\n")
+    with atomic_path(out / "table.csv") as tmp, open(tmp, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(
+            [
+                "preset",
+                "setting",
+                "seeds",
+                "mean_rate",
+                "seed_ci_low",
+                "seed_ci_high",
+                "pooled_successes",
+                "pooled_rate",
+                "pooled_ci_low",
+                "pooled_ci_high",
+                "robot_travel",
+                "object_travel",
+            ]
+        )
+        for r in rows:
+            w.writerow(
+                [
+                    r["preset"],
+                    r["setting"],
+                    " ".join(map(str, r["seeds"])),
+                    f"{r['mean_rate']:.4f}",
+                    f"{r['seed_ci'][0]:.4f}",
+                    f"{r['seed_ci'][1]:.4f}",
+                    r["pooled"],
+                    f"{r['pooled_rate']:.4f}",
+                    f"{r['pooled_ci'][0]:.4f}",
+                    f"{r['pooled_ci'][1]:.4f}",
+                    f"{r['robot_travel']:.3f}",
+                    f"{r['object_travel']:.3f}",
+                ]
+            )
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt

@@ -1,0 +1,80 @@
+"""``dlmkit train``: train the DQN agent with a curriculum (or resume a run)."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+from ..errors import ConfigError
+
+__all__ = ["add_parser", "run"]
+
+HELP = "train the DQN pusher agent with a curriculum; resumable"
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    from ..rl.config import SETTINGS, add_config_arguments
+
+    p = sub.add_parser(
+        "train",
+        help=HELP,
+        description="Train the DQN pusher agent with a curriculum. "
+        "Writes config.json, log.csv "
+        "(one row per episode), checkpoints and the final policy.pt to --out.",
+        epilog="Examples: dlmkit train --curriculum PP1 --setting tuned --seed 0 --out "
+        "runs/pp1-s0;  dlmkit train --resume runs/pp1-s0.  Ctrl-C or a kill keeps the "
+        "last checkpoint; --resume continues from it exactly.",
+    )
+    p.add_argument("--out", metavar="RUN_DIR", help="run directory to create (new runs)")
+    p.add_argument(
+        "--resume",
+        metavar="RUN_DIR",
+        help="continue this run from its last checkpoint (its saved settings hold; "
+        "--episodes may extend it)",
+    )
+    p.add_argument(
+        "--setting",
+        default="paper",
+        choices=tuple(SETTINGS),
+        help="named settings to start from: the paper's values, or the tuned ones "
+        "(see docs/train.md)",
+    )
+    add_config_arguments(p)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..rl.config import config_changes, config_from_args
+
+    if bool(args.out) == bool(args.resume):
+        raise ConfigError("train: give either --out RUN_DIR (a new run) or --resume RUN_DIR")
+    # A kill (SIGTERM) closes the logs like Ctrl-C does; the last checkpoint stays usable.
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    from ..rl.train import train
+
+    if args.resume:
+        changes = config_changes(args)
+        episodes = changes.pop("episodes", None)
+        result = train(
+            None,
+            args.resume,
+            resume=True,
+            episodes=int(episodes) if episodes else None,
+            changes=changes,
+        )
+    else:
+        config = config_from_args(args)
+        result = train(config, args.out)
+    state = "finished" if result.finished else "stopped"
+    print(
+        f"{result.out}: {state} after {result.episodes} episodes, {result.env_steps} env "
+        f"steps, {result.updates} updates, {result.wall_time / 60:.1f} min; recent success "
+        f"rate {result.success_rate:.2f}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt

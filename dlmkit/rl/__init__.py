@@ -1,0 +1,60 @@
+"""DQN training with dlmkit curricula (the RL extra: ``pip install "dlmkit[rl]"``).
+
+>>> from dlmkit.rl import setting, train, evaluate          # doctest: +SKIP
+>>> result = train(setting("tuned", curriculum="PP1"), "runs/pp1")   # doctest: +SKIP
+>>> evaluate("runs/pp1", episodes=200)["success_rate"]      # doctest: +SKIP
+
+Names are imported on first use, so that ``dlmkit.rl.config`` (and ``dlmkit train --help``)
+never imports torch.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__all__ = [
+    "DQNConfig",
+    "SETTINGS",
+    "TUNED_DEVIATIONS",
+    "setting",
+    "train",
+    "TrainResult",
+    "evaluate",
+    "wilson_interval",
+    "DQNAgent",
+    "QNetwork",
+    "ReplayBuffer",
+    "NonFiniteLossError",
+    "load_policy",
+    "greedy_policy",
+    "plot_runs",
+]
+
+_WHERE = {
+    "DQNConfig": "config",
+    "SETTINGS": "config",
+    "TUNED_DEVIATIONS": "config",
+    "setting": "config",
+    "train": "train",
+    "TrainResult": "train",
+    "load_policy": "train",
+    "evaluate": "evaluate",
+    "wilson_interval": "evaluate",
+    "greedy_policy": "evaluate",
+    "DQNAgent": "dqn",
+    "QNetwork": "dqn",
+    "ReplayBuffer": "dqn",
+    "NonFiniteLossError": "dqn",
+    "plot_runs": "plot",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -1,0 +1,342 @@
+"""DQN pieces: the Q-network, a contiguous replay buffer that grows as it fills, and the agent
+(acting and one gradient update).
+
+Speed notes (2 shared CPU cores, see ``shared/notes/dqn-pusher-probe.md``): the update dominates
+(4-7 ms at batch 512), so it uses fused Adam, flushes denormals, samples the batch with one
+``torch.randint`` and index reads on torch views of the numpy storage (no copies of the
+buffer, no per-step allocations), and acts in ``inference_mode`` on all envs at once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from ..errors import CheckpointError, TrainingError
+from .config import DQNConfig
+
+__all__ = ["QNetwork", "ReplayBuffer", "DQNAgent", "NonFiniteLossError", "set_threads"]
+
+
+class NonFiniteLossError(TrainingError):
+    """The TD loss became NaN or infinite: training stops instead of going on with bad weights."""
+
+
+def set_threads(threads: int) -> None:
+    """Set torch's intra-op threads (and one inter-op thread) and flush denormals.
+
+    Denormal floats appear as the ReLU network's small weights decay and make CPU matmuls
+    several times slower; flushing them to zero changes results by less than 1e-38.
+    """
+    torch.set_num_threads(int(threads))
+    try:
+        torch.set_num_interop_threads(1)
+    except RuntimeError:  # may be set only once per process, before any parallel work
+        pass
+    torch.set_flush_denormal(True)
+
+
+class QNetwork(nn.Module):
+    """The paper's MLP: obs -> hidden ReLU layers -> one Q-value per action.
+
+    Parameters
+    ----------
+    obs_dim, n_actions : int
+    hidden : sequence of int
+        Hidden layer sizes (paper: 256, 256, 256).
+    """
+
+    def __init__(self, obs_dim: int, n_actions: int, hidden: Sequence[int] = (256, 256, 256)):
+        super().__init__()
+        layers: list[nn.Module] = []
+        d = obs_dim
+        for h in hidden:
+            layers += [nn.Linear(d, h), nn.ReLU()]
+            d = h
+        layers.append(nn.Linear(d, n_actions))
+        self.net = nn.Sequential(*layers)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs)
+
+
+class ReplayBuffer:
+    """Transitions (obs, action, reward, next_obs, terminated) in contiguous numpy arrays.
+
+    Storage starts small and doubles when full, up to ``capacity``; then it is a ring. Torch
+    views of the arrays (sharing memory) are made once per growth, so sampling is one
+    ``torch.randint`` and five index reads.
+
+    Parameters
+    ----------
+    obs_dim : int
+    capacity : int
+        Most transitions kept (paper: 10^7).
+    initial : int
+        First allocation.
+
+    Examples
+    --------
+    >>> buf = ReplayBuffer(2, capacity=8, initial=2)
+    >>> for k in range(5):
+    ...     buf.add(np.full(2, k, np.float32), k % 3, 0.5, np.full(2, k + 1, np.float32), False)
+    >>> len(buf), buf.allocated
+    (5, 8)
+    """
+
+    def __init__(self, obs_dim: int, capacity: int, initial: int = 4096, n_actions: int = 0):
+        self.obs_dim = int(obs_dim)
+        self.n_actions = int(n_actions)  # > 0 keeps a cache of target Q-values per transition
+        self.capacity = int(capacity)
+        self.added = 0  # transitions ever added (monotonic); the ring position is added % cap
+        self._alloc(min(max(int(initial), 1), self.capacity))
+
+    def _alloc(self, n: int) -> None:
+        old = getattr(self, "obs", None)
+        obs = np.zeros((n, self.obs_dim), np.float32)
+        next_obs = np.zeros((n, self.obs_dim), np.float32)
+        action = np.zeros(n, np.int64)
+        reward = np.zeros(n, np.float32)
+        done = np.zeros(n, np.float32)
+        # Target Q-values of next_obs and the target-network version they were computed with
+        # (-1: not yet); see DQNAgent.update.
+        target_q = np.zeros((n, self.n_actions), np.float32)
+        version = np.full(n, -1, np.int64)
+        if old is not None:
+            k = min(len(self), len(old))
+            obs[:k], next_obs[:k] = self.obs[:k], self.next_obs[:k]
+            action[:k], reward[:k], done[:k] = self.action[:k], self.reward[:k], self.done[:k]
+            target_q[:k], version[:k] = self.target_q[:k], self.version[:k]
+        self.obs, self.next_obs, self.action, self.reward, self.done = (
+            obs,
+            next_obs,
+            action,
+            reward,
+            done,
+        )
+        self.target_q, self.version = target_q, version
+        # Views share memory with the arrays: writes through numpy are seen by torch.
+        self._t = tuple(torch.from_numpy(a) for a in (obs, action, reward, next_obs, done))
+        self.t_target_q, self.t_version = torch.from_numpy(target_q), torch.from_numpy(version)
+
+    @property
+    def allocated(self) -> int:
+        return len(self.obs)
+
+    def __len__(self) -> int:
+        return min(self.added, self.capacity)
+
+    def add(
+        self, obs: np.ndarray, action: int, reward: float, next_obs: np.ndarray, terminated: bool
+    ) -> None:
+        """Store one transition (``terminated``, not truncated, cuts the bootstrap)."""
+        i = self.added % self.capacity
+        if i >= self.allocated:
+            self._alloc(min(2 * self.allocated, self.capacity))
+        self.obs[i] = obs
+        self.next_obs[i] = next_obs
+        self.action[i] = action
+        self.reward[i] = reward
+        self.done[i] = terminated
+        self.version[i] = -1
+        self.added += 1
+
+    def sample(self, batch_size: int, generator: torch.Generator) -> tuple[torch.Tensor, ...]:
+        """(obs, action, reward, next_obs, terminated) of ``batch_size`` uniform draws."""
+        return tuple(t[idx] for idx in [self.sample_index(batch_size, generator)] for t in self._t)
+
+    def sample_index(self, batch_size: int, generator: torch.Generator) -> torch.Tensor:
+        """Positions of ``batch_size`` uniform draws."""
+        return torch.randint(len(self), (batch_size,), generator=generator)
+
+    # -- checkpoints: chunks of transitions by their monotonic index ------------------------------
+
+    def chunk(self, start: int, stop: int) -> dict[str, torch.Tensor]:
+        """Transitions ``start`` … ``stop - 1`` (monotonic indices, all still held), as tensors."""
+        if stop - start > self.capacity or start < self.added - self.capacity or stop > self.added:
+            raise CheckpointError(
+                f"replay chunk [{start}, {stop}) is not held (added "
+                f"{self.added}, capacity {self.capacity})"
+            )
+        pos = np.arange(start, stop) % self.capacity
+        return {
+            "start": torch.tensor(start),
+            "obs": torch.from_numpy(self.obs[pos]),
+            "next_obs": torch.from_numpy(self.next_obs[pos]),
+            "action": torch.from_numpy(self.action[pos]),
+            "reward": torch.from_numpy(self.reward[pos]),
+            "done": torch.from_numpy(self.done[pos]),
+        }
+
+    def load_chunk(self, data: dict[str, torch.Tensor]) -> None:
+        """Append a chunk saved by :meth:`chunk`; chunks must come in order."""
+        start = int(data["start"])
+        if self.added == 0 and start > 0:
+            # The oldest chunks were overwritten by the ring: positions stay index % capacity.
+            self._alloc(self.capacity)
+            self.added = start
+        if start != self.added:
+            raise CheckpointError(
+                f"replay chunk starts at {start}, the buffer holds "
+                f"{self.added}: a chunk file is missing"
+            )
+        n = len(data["obs"])
+        need = min(self.added + n, self.capacity)
+        size = self.allocated
+        while size < need:
+            size = min(2 * size, self.capacity)
+        if size != self.allocated:
+            self._alloc(size)
+        pos = np.arange(start, start + n) % self.capacity
+        self.obs[pos] = data["obs"].numpy()
+        self.next_obs[pos] = data["next_obs"].numpy()
+        self.action[pos] = data["action"].numpy()
+        self.reward[pos] = data["reward"].numpy()
+        self.done[pos] = data["done"].numpy()
+        self.version[pos] = -1
+        self.added += n
+
+
+class DQNAgent:
+    """Online and target Q-networks, their optimiser, ε-greedy acting and the TD update.
+
+    Parameters
+    ----------
+    obs_dim, n_actions : int
+    config : DQNConfig
+        Uses hidden, gamma, lr, batch_size, loss, double_dqn, grad_clip, tau, fused_adam.
+    seed : int
+        Seeds the network initialisation and the replay sampling stream.
+    """
+
+    def __init__(self, obs_dim: int, n_actions: int, config: DQNConfig, seed: int = 0):
+        self.config = config
+        self.n_actions = int(n_actions)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            self.q = QNetwork(obs_dim, n_actions, config.hidden)
+        self.target = QNetwork(obs_dim, n_actions, config.hidden)
+        self.target.load_state_dict(self.q.state_dict())
+        self.target.requires_grad_(False)
+        self.optimizer = torch.optim.Adam(
+            self.q.parameters(), lr=config.lr, fused=bool(config.fused_adam)
+        )
+        self.generator = torch.Generator().manual_seed(int(seed) + 1)  # replay sampling
+        self.updates = 0
+        # Between two hard target copies max_a Q_target(s', a) of a stored transition never
+        # changes: it is computed once per copy (when first sampled) and read from the replay's
+        # cache after that. Same maths, up to a quarter fewer FLOPs per update. A soft update
+        # changes the target every update, so the cache is off then.
+        self.use_cache = bool(config.target_cache) and config.tau >= 1.0
+        self.target_version = 0
+        self._gamma = float(config.gamma)
+        self._huber = config.loss == "huber"
+
+    @torch.inference_mode()
+    def greedy(self, obs: np.ndarray) -> np.ndarray:
+        """Greedy actions for a batch of observations of shape (N, obs_dim)."""
+        return self.q(torch.from_numpy(obs)).argmax(1).numpy()
+
+    def act(self, obs: np.ndarray, epsilon: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """ε-greedy actions for a batch; ``epsilon`` holds one ε per row.
+
+        The random draws are the same whatever the network says (two per row), so the
+        exploration stream does not depend on the weights.
+        """
+        explore = rng.random(len(obs)) < epsilon
+        random_actions = rng.integers(self.n_actions, size=len(obs))
+        if explore.all():
+            return random_actions
+        return np.where(explore, random_actions, self.greedy(obs))
+
+    def update(self, replay: ReplayBuffer) -> tuple[float, float]:
+        """One gradient step on a uniform batch.
+
+        Returns
+        -------
+        (float, float)
+            The TD loss and the mean Q(s, a) of the batch.
+
+        Raises
+        ------
+        NonFiniteLossError
+            If the loss is NaN or infinite; the weights are left as they were before the step.
+        """
+        idx = replay.sample_index(self.config.batch_size, self.generator)
+        obs, action, reward, next_obs, done = (t[idx] for t in replay._t)
+        with torch.no_grad():
+            if self.use_cache and replay.n_actions == self.n_actions:
+                stale = (replay.t_version[idx] != self.target_version).nonzero().squeeze(1)
+                if len(stale):
+                    rows = idx[stale]
+                    replay.t_target_q[rows] = self.target(next_obs[stale])
+                    replay.t_version[rows] = self.target_version
+                next_q = replay.t_target_q[idx]
+            else:
+                next_q = self.target(next_obs)
+            if self.config.double_dqn:
+                best = self.q(next_obs).argmax(1, keepdim=True)
+                next_v = next_q.gather(1, best).squeeze(1)
+            else:
+                next_v = next_q.max(1).values
+            y = reward + self._gamma * (1.0 - done) * next_v
+        q_sa = self.q(obs).gather(1, action.unsqueeze(1)).squeeze(1)
+        if self._huber:
+            loss = nn.functional.smooth_l1_loss(q_sa, y)
+        else:
+            loss = nn.functional.mse_loss(q_sa, y)
+        loss_value = loss.item()
+        if not math.isfinite(loss_value):
+            raise NonFiniteLossError(
+                f"TD loss is {loss_value} at update {self.updates + 1}; training stopped (the "
+                "last checkpoint holds the weights before it). Lower lr, use --loss huber "
+                "--grad-clip 10, or check the rewards for NaN"
+            )
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.config.grad_clip is not None:
+            nn.utils.clip_grad_norm_(self.q.parameters(), self.config.grad_clip)
+        self.optimizer.step()
+        self.updates += 1
+        return loss_value, float(q_sa.detach().mean())
+
+    def sync_target(self) -> None:
+        """Copy (tau = 1) or blend (tau < 1) the online weights into the target network."""
+        tau = self.config.tau
+        self.invalidate_cache()
+        with torch.no_grad():
+            if tau >= 1.0:
+                for t, s in zip(self.target.parameters(), self.q.parameters(), strict=True):
+                    t.copy_(s)
+            else:
+                for t, s in zip(self.target.parameters(), self.q.parameters(), strict=True):
+                    t.lerp_(s, tau)
+
+    def invalidate_cache(self) -> None:
+        """Mark every cached target value stale (after a target change, and at checkpoints,
+        which do not save the cache: a resumed run then starts from the same all-stale cache
+        as the uninterrupted one)."""
+        self.target_version += 1
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "q": self.q.state_dict(),
+            "target": self.target.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "generator": self.generator.get_state(),
+            "updates": self.updates,
+            "target_version": self.target_version,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.q.load_state_dict(state["q"])
+        self.target.load_state_dict(state["target"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.generator.set_state(state["generator"])
+        self.updates = int(state["updates"])
+        self.target_version = int(state["target_version"])

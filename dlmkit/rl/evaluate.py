@@ -1,0 +1,239 @@
+"""The paper's test (§VII-B, Table 4): greedy episodes with the object started anywhere on the
+map; successes / total with a 95 % Wilson interval, and the mean travelled distance of the
+robot and the object."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from ..io import atomic_path
+
+__all__ = ["wilson_interval", "run_episodes", "evaluate", "RandomPolicy", "greedy_policy"]
+
+
+def wilson_interval(successes: int, total: int, z: float = 1.959964) -> tuple[float, float]:
+    """The Wilson score interval of a success rate (95 % for the default z).
+
+    Unlike the normal approximation it stays inside [0, 1] and is sensible at 0 or n
+    successes.
+
+    Examples
+    --------
+    >>> [round(v, 3) for v in wilson_interval(87, 100)]
+    [0.79, 0.922]
+    >>> wilson_interval(0, 0)
+    (0.0, 1.0)
+    """
+    if total <= 0:
+        return 0.0, 1.0
+    p = successes / total
+    denom = 1 + z * z / total
+    centre = (p + z * z / (2 * total)) / denom
+    half = z * math.sqrt(p * (1 - p) / total + z * z / (4 * total * total)) / denom
+    lo, hi = centre - half, centre + half
+    # At 0 or n successes the bound is exactly 0 or 1; rounding must not move it off.
+    return (0.0 if successes == 0 else max(0.0, lo)), (1.0 if successes == total else min(1.0, hi))
+
+
+def run_episodes(
+    q: torch.nn.Module,
+    env: Any,
+    starts: Any,
+    episodes: int,
+    *,
+    seed: int,
+    band: tuple[float, float] = (0.0, 1.0),
+    layer: str = "total",
+    mode: str = "value",
+    epsilon: float = 0.0,
+) -> dict[str, Any]:
+    """Greedy test episodes from starts drawn in ``band`` (default: anywhere on the map).
+
+    Parameters
+    ----------
+    q : torch.nn.Module
+        The Q-network; the action is its argmax.
+    env : gymnasium.Env
+    starts : object
+        ``draw(band, layer, mode, rng)`` and ``difficulty(options)``, see
+        :mod:`dlmkit.rl.starts`.
+    episodes : int
+    seed : int
+        Seeds the start poses: the same seed gives the same test set.
+    epsilon : float
+        Share of random actions (0: greedy). A small one (Atari DQN tests with 0.05) shows
+        whether a greedy policy fails by getting stuck in a loop.
+
+    Returns
+    -------
+    dict
+        successes, total, success_rate, ci_low, ci_high, mean robot_travel and
+        object_travel (m, over all episodes), mean_steps, and per episode the start
+        difficulty and outcome (``episodes``).
+    """
+    rng = np.random.default_rng([seed, 3])
+    act_rng = np.random.default_rng([seed, 4])  # apart, so the starts do not depend on it
+    records = []
+    obs_dim = int(np.prod(env.observation_space.shape))
+    for k in range(episodes):
+        options = starts.draw(band, layer, mode, rng)
+        o, _ = env.reset(seed=seed * 1000 + k, options=options)
+        steps, info, terminated, truncated = 0, {}, False, False
+        while not (terminated or truncated):
+            if epsilon > 0 and act_rng.random() < epsilon:
+                a = int(act_rng.integers(env.action_space.n))
+            else:
+                with torch.inference_mode():
+                    x = torch.from_numpy(np.asarray(o, np.float32).reshape(1, obs_dim))
+                    a = int(q(x).argmax(1))
+            o, _, terminated, truncated, info = env.step(a)
+            steps += 1
+        records.append(
+            {
+                "start_difficulty": starts.difficulty(options),
+                "success": bool(terminated) and bool(info.get("is_success", False)),
+                "steps": steps,
+                "robot_travel": float(info.get("robot_travel", math.nan)),
+                "object_travel": float(info.get("object_travel", math.nan)),
+            }
+        )
+    n = len(records)
+    s = sum(r["success"] for r in records)
+    lo, hi = wilson_interval(s, n)
+    return {
+        "successes": s,
+        "total": n,
+        "success_rate": s / n if n else 0.0,
+        "ci_low": lo,
+        "ci_high": hi,
+        "robot_travel": float(np.mean([r["robot_travel"] for r in records])) if n else 0.0,
+        "object_travel": float(np.mean([r["object_travel"] for r in records])) if n else 0.0,
+        "mean_steps": float(np.mean([r["steps"] for r in records])) if n else 0.0,
+        "episodes": records,
+    }
+
+
+class RandomPolicy(torch.nn.Module):
+    """Uniformly random actions, as a baseline (its own seeded stream)."""
+
+    def __init__(self, n_actions: int, seed: int = 0):
+        super().__init__()
+        self.n_actions = n_actions
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.rand(len(x), self.n_actions, generator=self.generator)
+
+
+def evaluate(
+    run: str | Path,
+    episodes: int = 200,
+    seed: int = 12345,
+    *,
+    band: tuple[float, float] = (0.0, 1.0),
+    write: bool = True,
+    random_policy: bool = False,
+    epsilon: float = 0.0,
+    policy: str = "final",
+) -> dict[str, Any]:
+    """Test the policy of a run directory (the paper's test) and write ``eval.json`` there.
+
+    Parameters
+    ----------
+    run : path
+        A run directory of :func:`dlmkit.rl.train.train`.
+    episodes : int
+        Test episodes (paper: 200).
+    seed : int
+        Seeds the test starts; runs tested with one seed face the same starts.
+    band : (float, float)
+        Band of the total DLM the object starts in; (0, 1) is anywhere (the paper's test).
+    write : bool
+        Write ``<run>/eval.json`` (``eval-<band>.json`` for another band; ``random-`` in
+        front for the random policy).
+    random_policy : bool
+        Test a uniformly random policy with the run's env settings instead (a baseline).
+    epsilon : float
+        Share of random actions in the test (0: greedy, the default).
+    policy : {"final", "best"}
+        The run's final policy, or the best one of its tests during training
+        (``best_policy.pt``, with ``eval_every``).
+
+    Returns
+    -------
+    dict
+        The numbers of :func:`run_episodes` without the per-episode list, plus the run's
+        curriculum, setting, seed, training episodes and wall time, and success per band.
+
+    Raises
+    ------
+    CheckpointError
+        If the directory holds no policy.
+    """
+    from .dqn import set_threads
+    from .starts import PusherTask
+    from .train import load_policy
+
+    run = Path(run)
+    config, q = load_policy(run, policy)
+    if random_policy:
+        q = RandomPolicy(q.net[-1].out_features, seed)
+    set_threads(config.threads)
+    task = PusherTask(config)
+    env = task.env_factory(config, 0)
+    res = run_episodes(q, env, task, episodes, seed=seed, band=band, epsilon=epsilon)
+    records = res.pop("episodes")
+    bins = config.band_bins
+    per_band = []
+    for k in range(bins):
+        inside = [
+            r["success"] for r in records if min(int(r["start_difficulty"] * bins), bins - 1) == k
+        ]
+        per_band.append(
+            {
+                "band": [k / bins, (k + 1) / bins],
+                "successes": int(sum(inside)),
+                "total": len(inside),
+            }
+        )
+    summary_path = run / "summary.json"
+    summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+    out = {
+        "run": str(run),
+        "policy": "random" if random_policy else policy,
+        "curriculum": config.curriculum,
+        "setting": config.setting,
+        "seed": config.seed,
+        "test_seed": seed,
+        "band": list(band),
+        "epsilon": epsilon,
+        "train_episodes": summary.get("episodes"),
+        "train_env_steps": summary.get("env_steps"),
+        "train_wall_time": summary.get("wall_time"),
+        **res,
+        "per_band": per_band,
+    }
+    if write:
+        name = "eval.json" if tuple(band) == (0.0, 1.0) else f"eval-{band[0]:g}-{band[1]:g}.json"
+        name = f"random-{name}" if random_policy else name
+        name = f"eps{epsilon:g}-{name}" if epsilon > 0 else name
+        name = f"best-{name}" if policy == "best" and not random_policy else name
+        with atomic_path(run / name) as tmp:
+            tmp.write_text(json.dumps(out, indent=2) + "\n")
+    return out
+
+
+def greedy_policy(q: Any):
+    """``obs -> action``: the argmax of a Q-network, for rendering and scripted use."""
+
+    def act(obs: np.ndarray) -> int:
+        with torch.inference_mode():
+            return int(q(torch.as_tensor(np.asarray(obs, np.float32))[None]).argmax())
+
+    return act

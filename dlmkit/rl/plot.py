@@ -1,0 +1,121 @@
+"""Learning curves in the style of the paper's Fig. 6: average reward per episode, and the
+windowed success rate, against the training episode."""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import CheckpointError
+from ..io import atomic_path
+
+__all__ = ["plot_runs", "read_log"]
+
+
+def read_log(run: str | Path) -> dict[str, np.ndarray]:
+    """The columns of a run's ``log.csv`` as float arrays (empty cells are NaN).
+
+    Raises
+    ------
+    CheckpointError
+        If the run has no log.
+    """
+    path = Path(run) / "log.csv"
+    try:
+        with open(path, newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except OSError:
+        raise CheckpointError(
+            f"{path}: no training log; is {run} a run directory of 'dlmkit train'?"
+        ) from None
+    if not rows:
+        raise CheckpointError(f"{path}: the log has no episodes yet")
+    return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]}
+
+
+def _moving_mean(x: np.ndarray, window: int) -> np.ndarray:
+    """Trailing mean over up to ``window`` episodes (shorter at the start)."""
+    c = np.cumsum(np.insert(x, 0, 0.0))
+    n = np.arange(1, len(x) + 1)
+    lo = np.maximum(0, n - window)
+    return (c[n] - c[lo]) / (n - lo)
+
+
+def _label(run: Path) -> tuple[str, str]:
+    """(group label, run label) from the run's config."""
+    try:
+        cfg = json.loads((run / "config.json").read_text())
+        group = f"{cfg.get('curriculum')} ({cfg.get('setting')})"
+        return group, f"{group} s{cfg.get('seed')}"
+    except (OSError, ValueError):
+        return run.name, run.name
+
+
+def plot_runs(
+    runs: Sequence[str | Path], out: str | Path, *, window: int = 30, group: bool = False
+) -> Path:
+    """Plot the average reward and the success rate of training runs, one PNG.
+
+    Parameters
+    ----------
+    runs : sequence of path
+        Run directories.
+    out : path
+        PNG file to write.
+    window : int
+        Episodes in the moving average of the reward and of the success rate.
+    group : bool
+        Average runs of the same curriculum and setting (the seeds), shading their range.
+
+    Returns
+    -------
+    Path
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    curves: dict[str, list[dict[str, np.ndarray]]] = {}
+    for r in runs:
+        r = Path(r)
+        log = read_log(r)
+        g, _ = _label(r)
+        # Without grouping every run is its own curve, named by its directory.
+        curves.setdefault(g if group else r.name, []).append(log)
+    fig, (ax_r, ax_s) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    for label, logs in curves.items():
+        n = min(len(log["episode"]) for log in logs)
+        ep = logs[0]["episode"][:n]
+        rew = np.stack([_moving_mean(log["return"][:n], window) for log in logs])
+        suc = np.stack([_moving_mean(log["success"][:n], window) for log in logs])
+        for ax, y in ((ax_r, rew), (ax_s, suc)):
+            (line,) = ax.plot(
+                ep, y.mean(0), label=f"{label}" + (f" (n={len(logs)})" if group else ""), lw=1.4
+            )
+            if len(logs) > 1:
+                ax.fill_between(ep, y.min(0), y.max(0), color=line.get_color(), alpha=0.2, lw=0)
+        if len(curves) == 1 and len(logs) == 1:  # one run: mark the curriculum's stages
+            stage = logs[0]["stage"][:n]
+            for k in np.flatnonzero(np.diff(stage) != 0):
+                for ax in (ax_r, ax_s):
+                    ax.axvline(ep[k + 1], color="0.6", ls=":", lw=1)
+    ax_r.set(xlabel="episode", ylabel=f"average reward (last {window} episodes)", title="Reward")
+    ax_s.set(
+        xlabel="episode",
+        ylabel=f"success rate (last {window} episodes)",
+        title="Success",
+        ylim=(-0.02, 1.02),
+    )
+    for ax in (ax_r, ax_s):
+        ax.grid(alpha=0.3)
+    ax_s.legend(fontsize=8, loc="best")
+    out = Path(out)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+    return out
