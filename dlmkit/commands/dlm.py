@@ -96,6 +96,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
         metavar=("W_D", "W_B"),
         help="weights of DDLM and BDLM in the total",
     )
+    add_map_overrides(p)
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
+    return p
+
+
+def add_map_overrides(p: argparse.ArgumentParser) -> None:
+    """The options that supply or replace a map's goal, object and robot (for ROS maps)."""
     m = p.add_argument_group("map overrides (for ROS maps)")
     m.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="goal position")
     m.add_argument(
@@ -107,8 +114,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     m.add_argument("--object-radius", type=float, metavar="R", help="disc object footprint")
     m.add_argument("--robot-radius", type=float, metavar="R", help="robot disc radius")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
-    return p
 
 
 def load_map_from_args(args):

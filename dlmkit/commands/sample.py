@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..io import atomic_path
+from .dlm import add_map_overrides
 
 __all__ = ["add_parser", "run", "write_csv", "plot_poses"]
 
@@ -91,17 +92,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         choices=("grid", "fmm", "exact", "ompl"),
         help="path-length planner of the DLM",
     )
-    m = p.add_argument_group("map overrides (for ROS maps)")
-    m.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="goal position")
-    m.add_argument(
-        "--object-size",
-        type=float,
-        nargs=2,
-        metavar=("L", "W"),
-        help="rectangular object footprint (m)",
-    )
-    m.add_argument("--object-radius", type=float, metavar="R", help="disc object footprint")
-    m.add_argument("--robot-radius", type=float, metavar="R", help="robot disc radius")
+    add_map_overrides(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
     return p
 
