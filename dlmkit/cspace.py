@@ -25,7 +25,7 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from .grid import Grid
-from .maps import Footprint, Map, Obstacle, _is_convex
+from .maps import Footprint, Map, Obstacle, _ccw, _is_convex
 
 __all__ = [
     "CSpace",
@@ -129,12 +129,6 @@ def _wall_shapes(boundary: np.ndarray) -> list[tuple]:
     return [("segment", np.array([boundary[i], boundary[(i + 1) % n]])) for i in range(n)]
 
 
-def _ccw_prim(v: np.ndarray) -> np.ndarray:
-    x, y = v[:, 0], v[:, 1]
-    area2 = np.dot(x[:-1], y[1:]) - np.dot(x[1:], y[:-1]) + x[-1] * y[0] - x[0] * y[-1]
-    return v if area2 >= 0 else v[::-1]
-
-
 def _convex_pieces(prims: list[Primitive]) -> list[Primitive]:
     """Replace each simple polygon by its triangles, so that every primitive is convex."""
     out: list[Primitive] = []
@@ -161,7 +155,7 @@ class _Scan:
         self.diff = np.zeros((h, w + 1), np.int32)
 
     def add(self, prims: list[Primitive], value: int = 1) -> None:
-        polys = [_ccw_prim(p[1]) for p in _convex_pieces(prims) if p[0] != "circle"]
+        polys = [_ccw(p[1]) for p in _convex_pieces(prims) if p[0] != "circle"]
         circles = [(*p[1], p[2]) for p in prims if p[0] == "circle"]
         if polys:
             n = max(len(v) for v in polys)

@@ -53,8 +53,10 @@ def rect_vertices(center: Sequence[float], size: Sequence[float], yaw: float = 0
 
 
 def _ccw(vertices: np.ndarray) -> np.ndarray:
+    """The polygon's vertices in counter-clockwise order (twice its signed area, no rolls: this
+    runs for every primitive the C-space rasterises)."""
     x, y = vertices[:, 0], vertices[:, 1]
-    area2 = np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)
+    area2 = np.dot(x[:-1], y[1:]) - np.dot(x[1:], y[:-1]) + x[-1] * y[0] - x[0] * y[-1]
     return vertices if area2 > 0 else vertices[::-1].copy()
 
 

@@ -31,7 +31,7 @@ import pymunk
 import shapely
 from shapely.geometry import Polygon, box
 
-from ..maps import Footprint, Map
+from ..maps import Footprint, Map, _ccw
 
 __all__ = [
     "PhysicsConfig",
@@ -195,11 +195,6 @@ def convex_pieces(parts: Sequence[np.ndarray]) -> list[np.ndarray]:
                 merged = True
                 break
     return [_ccw(np.asarray(p.exterior.coords)[:-1]) for p in polys]
-
-
-def _ccw(v: np.ndarray) -> np.ndarray:
-    x, y = v[:, 0], v[:, 1]
-    return v if np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y) > 0 else v[::-1].copy()
 
 
 def _pieces_of(geom) -> list[np.ndarray]:
