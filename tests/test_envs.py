@@ -98,6 +98,48 @@ def test_check_env_passes_and_spaces_match_the_paper():
     assert info["d_robot_object"] == pytest.approx(obs[0], rel=1e-6)
 
 
+def _rotated_about_goal(pose, goal, angle):
+    c, s = math.cos(angle), math.sin(angle)
+    dx, dy = pose[0] - goal[0], pose[1] - goal[1]
+    return (goal[0] + c * dx - s * dy, goal[1] + s * dx + c * dy, pose[2] + angle)
+
+
+def test_pose_observation_adds_heading_and_object_yaw():
+    # the paper's state does not change when robot and object turn together about the goal
+    # (walls stay put): two such starts look the same; the "pose" state tells them apart
+    goal = (5.0, 0.0)
+    a = {"object_pose": (3.0, 0.5, 0.3), "robot_pose": (2.0, 0.4, 0.2)}
+    b = {k: _rotated_about_goal(v, goal, 0.4) for k, v in a.items()}
+    paper = PusherEnv(WAREHOUSE, **FREE)
+    np.testing.assert_allclose(
+        paper.reset(seed=0, options=a)[0], paper.reset(seed=0, options=b)[0], atol=1e-5
+    )
+    env = PusherEnv(WAREHOUSE, observation="pose", **FREE)
+    assert env.observation_space.shape == (30,)
+    obs_a, info = env.reset(seed=0, options=a)
+    obs_b = env.reset(seed=0, options=b)[0]
+    np.testing.assert_allclose(obs_a[:6], obs_b[:6], atol=1e-5)
+    assert np.abs(obs_a[6:10] - obs_b[6:10]).max() > 0.1
+    np.testing.assert_allclose(obs_a[:6], paper.reset(seed=0, options=a)[0][:6], atol=1e-6)
+    ryaw, oyaw = info["robot_pose"][2], info["object_pose"][2]
+    # the pallet is centrally symmetric: its yaw enters doubled (yaw and yaw + pi look alike)
+    expected = [math.cos(ryaw), math.sin(ryaw), math.cos(2 * oyaw), math.sin(2 * oyaw)]
+    np.testing.assert_allclose(obs_a[6:10], expected, atol=1e-6)
+    np.testing.assert_array_equal(obs_a[:10], obs_a[10:20])
+    flipped = env.reset(seed=0, options={**a, "object_pose": (3.0, 0.5, 0.3 + math.pi)})[0]
+    np.testing.assert_allclose(flipped, obs_a, atol=1e-5)
+    obs, *_ = env.step(0)
+    assert env.observation_space.contains(obs)
+    np.testing.assert_array_equal(obs[10:20], obs_a[:10])
+    # a T-shaped object has no symmetry: its yaw enters as it is
+    t = PusherEnv(map_from_dict(POLYGON_MAP), observation="pose", **FREE)
+    obs, info = t.reset(seed=1)
+    oyaw = info["object_pose"][2]
+    np.testing.assert_allclose(obs[8:10], [math.cos(oyaw), math.sin(oyaw)], atol=1e-6)
+    with pytest.raises(ConfigError, match="observation"):
+        PusherEnv(WAREHOUSE, observation="image", **FREE)
+
+
 def test_default_start_uses_the_dlm_sampler():
     pytest.importorskip("dlmkit.sampler")
     env = gymnasium.make("dlmkit/Pusher-v0", map=str(WAREHOUSE))
@@ -546,5 +588,7 @@ def test_physics_config_is_checked():
         PhysicsConfig(substeps=0)
     with pytest.raises(ConfigError, match="friction_points"):
         PhysicsConfig(friction_points=3)
+    # substeps count per 0.1 s: a longer control period keeps the physics step
     env = PusherEnv(physics=PhysicsConfig(substeps=5), control_period=0.2, **FREE)
-    assert env.scene.dt == pytest.approx(0.04)
+    assert env.scene.dt == pytest.approx(0.02) and env.scene.substeps == 10
+    assert PusherEnv(control_period=0.5, **FREE).scene.dt == pytest.approx(0.01)

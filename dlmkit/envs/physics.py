@@ -56,7 +56,9 @@ class PhysicsConfig:
     Parameters
     ----------
     substeps : int
-        Physics steps per control period; at least 5 keeps wall overlap to millimetres.
+        Physics steps per 0.1 s of simulated time (10: a 10 ms step); a control period of T
+        seconds is cut into ``round(substeps * T / 0.1)`` of them, so a longer period keeps the
+        same step. At least 5 keeps wall overlap to millimetres.
     floor_friction : float
         Coulomb coefficient between the pushed object and the floor.
     contact_friction : float
@@ -263,11 +265,11 @@ class PushScene:
     def __init__(self, m: Map, config: PhysicsConfig, control_period: float):
         self.map = m
         self.config = config
-        self.dt = control_period / config.substeps
-        self.substeps = int(config.substeps)
+        self.substeps = max(1, round(config.substeps * control_period / 0.1))
+        self.dt = control_period / self.substeps
         self.period = float(control_period)
         self._travel = float(config.max_travel)
-        self._most = int(config.substeps * config.max_refine)
+        self._most = int(self.substeps * config.max_refine)
         space = pymunk.Space()
         space.gravity = (0.0, 0.0)
         space.damping = 1.0  # no global damping: the floor friction joints do that job

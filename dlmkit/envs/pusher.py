@@ -28,11 +28,10 @@ ACTIONS: tuple[tuple[str, int, int], ...] = (
     ("BR", -1, -1),
 )
 
-#: The paper's warehouse (Table 2, Fig. 5), as a map dict; see ``examples/maps/warehouse.yaml``.
-
 OBJECT_STARTS = ("dlm", "free")
 ROBOT_STARTS = ("near", "behind", "uniform")
 CONTACT_MODES = ("replace", "add")
+OBSERVATIONS = ("paper", "pose")
 CONTACT_BODIES = ("both", "robot")
 # Where a robot placement finds no free pose (e.g. "behind" an object whose back is at a wall),
 # the next one is tried.
@@ -322,6 +321,7 @@ class PusherEnv(gym.Env):
         contact_bodies: str = "both",
         stall_steps: int | None = None,
         stall_distance: float = 0.02,
+        observation: str = "paper",
         object_start: str = "dlm",
         robot_start: str = "near",
         robot_distance: Sequence[float] = (0.3, 1.0),
@@ -346,6 +346,8 @@ class PusherEnv(gym.Env):
                 raise ConfigError(f"{name}: must be a positive number, got {value!r}")
         if int(max_steps) != max_steps or max_steps < 1:
             raise ConfigError(f"max_steps: must be a positive integer, got {max_steps!r}")
+        if observation not in OBSERVATIONS:
+            raise ConfigError(f"observation: {observation!r} is not one of {OBSERVATIONS}")
         if contact_mode not in CONTACT_MODES:
             raise ConfigError(f"contact_mode: {contact_mode!r} is not one of {CONTACT_MODES}")
         if contact_bodies not in CONTACT_BODIES:
@@ -359,6 +361,7 @@ class PusherEnv(gym.Env):
                 f"stall_steps: must be a positive integer or None, got {stall_steps!r}"
             )
         self.render_mode = render_mode
+        self.observation = observation
         self.control_period = float(control_period)
         self.d_success = float(d_success)
         self.linear_speed = float(linear_speed)
@@ -389,9 +392,13 @@ class PusherEnv(gym.Env):
         self.action_space = spaces.Discrete(len(ACTIONS))
         x0, y0, x1, y1 = m.bounds
         dmax = math.hypot(x1 - x0, y1 - y0) + 1.0
-        high6 = np.array([dmax, 1, 1, dmax, 1, 1], np.float32)
-        low6 = np.array([0, -1, -1, 0, -1, -1], np.float32)
-        self.observation_space = spaces.Box(np.tile(low6, 3), np.tile(high6, 3), dtype=np.float32)
+        self._frame = 6 if observation == "paper" else 10
+        high = np.array([dmax, 1, 1, dmax, 1, 1, 1, 1, 1, 1][: self._frame], np.float32)
+        low = np.array([0, -1, -1, 0, -1, -1, -1, -1, -1, -1][: self._frame], np.float32)
+        self.observation_space = spaces.Box(np.tile(low, 3), np.tile(high, 3), dtype=np.float32)
+        # the object's yaw enters as (cos, sin) of yaw * 2 pi / its symmetry period
+        sym = m.object.symmetry
+        self._yaw_factor = 0.0 if sym == 0 else 2 * math.pi / sym
         self._commands = [
             (sv * self.linear_speed, sw * self.angular_speed) for _, sv, sw in ACTIONS
         ]
@@ -402,7 +409,7 @@ class PusherEnv(gym.Env):
         self._robot_checker = CollisionChecker(m, m.robot)
         self._edges = [] if m.object.is_disc else _edges(m.object.vertices)
 
-        self._state = [0.0] * 18
+        self._state = [0.0] * (3 * self._frame)
         self._steps = 0
         self._d_ro = self._d_og = self._d_rg = 0.0
         self._robot_travel = self._object_travel = 0.0
@@ -431,7 +438,10 @@ class PusherEnv(gym.Env):
             new[1], new[2] = (dxo * ca + dyo * sa) / d_ro, (dyo * ca - dxo * sa) / d_ro
         if d_rg > 0:
             new[4], new[5] = (dxg * ca + dyg * sa) / d_rg, (dyg * ca - dxg * sa) / d_rg
-        self._state = new + self._state[:12]
+        if self._frame == 10:
+            k = self._yaw_factor * ob.angle
+            new += [ca, sa, math.cos(k), math.sin(k)]
+        self._state = new + self._state[: 2 * self._frame]
         self._d_ro, self._d_rg = d_ro, d_rg
         self._d_og = math.hypot(gx - ox, gy - oy)
         return rx, ry, ox, oy, a, ob.angle
@@ -511,7 +521,7 @@ class PusherEnv(gym.Env):
         self._steps = 0
         self._robot_travel = self._object_travel = 0.0
         rx, ry, ox, oy, ra, oa = self._measure()
-        self._state = self._state[:6] * 3
+        self._state = self._state[: self._frame] * 3
         self._last_r, self._last_o = (rx, ry), (ox, oy)
         self._stall_anchor, self._stall_since = (ox, oy), 0
         info = self._info(False, False, False, False, rx, ry, ra, ox, oy, oa)
