@@ -1,5 +1,5 @@
 """Throughput of dlmkit's DQN loop against Stable-Baselines3's DQN, and the wall time until the
-agent first reaches 80 % test success on an easy setting.
+agent first reaches 80 % test success on the warehouse.
 
 Throughput: the same pusher env (warehouse, the paper's env settings, uniform starts drawn by
 the same DLM sampler), the same network (18-256-256-256-6, ReLU), batch 512, gamma 0.999,
@@ -13,6 +13,7 @@ Usage::
 
     python benchmarks/train.py                 # throughput table (about 4 min on 2 cores)
     python benchmarks/train.py --first-80      # also the wall time to 80 % test success
+                                               # (a 1000-episode tuned NC run, ~8 min)
     python benchmarks/train.py --steps 2000 --repeats 1    # quicker, noisier
 
 SB3 is needed only here: ``pip install "stable-baselines3>=2.3"``.
@@ -57,7 +58,7 @@ def _common(train_every: int) -> dict:
 def measure_ours(train_every: int, steps: int, cache: bool = True) -> dict:
     """Steps/s and updates/s of dlmkit's loop (training time only, set-up excluded)."""
     from dlmkit.rl.config import setting
-    from dlmkit.rl.train import train
+    from dlmkit.rl.trainer import train
 
     cfg = setting(
         "paper", curriculum="NC", episodes=10_000, target_cache=cache, **_common(train_every)
@@ -157,20 +158,18 @@ def throughput(steps: int, repeats: int) -> list[dict]:
 
 
 def first_80(episodes: int, seed: int) -> dict:
-    """Wall time until the greedy policy first passes 80 % on 20 test starts of the easy band
-    (object within the easiest 15 % of the warehouse's total DLM), tuned setting."""
+    """Wall time until the greedy policy first passes 80 % on 50 test starts anywhere on the
+    warehouse (the paper's test), tuned setting, no curriculum, a test every 50 episodes."""
     from dlmkit.rl.config import setting
-    from dlmkit.rl.train import train
+    from dlmkit.rl.trainer import train
 
     cfg = setting(
         "tuned",
-        curriculum="band:0:0.15",
+        curriculum="NC",
         episodes=episodes,
         seed=seed,
-        eval_every=10,
-        eval_episodes=20,
-        eval_band=(0.0, 0.15),
-        epsilon_episodes=100,
+        eval_every=50,
+        eval_episodes=50,
         progress=False,
     )
     with tempfile.TemporaryDirectory() as d:
@@ -190,9 +189,9 @@ def main() -> None:
     p.add_argument(
         "--first-80",
         action="store_true",
-        help="also train on the easy setting until 80 %% test success",
+        help="also train (tuned, NC, warehouse) and report the first 80 %% test success",
     )
-    p.add_argument("--first-80-episodes", type=int, default=300)
+    p.add_argument("--first-80-episodes", type=int, default=1000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--_child", nargs=3, help=argparse.SUPPRESS)
     a = p.parse_args()

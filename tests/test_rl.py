@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,9 +17,10 @@ gymnasium = pytest.importorskip("gymnasium")
 from dlmkit.curriculum import NoCurriculum  # noqa: E402
 from dlmkit.rl.config import DQNConfig, setting  # noqa: E402
 from dlmkit.rl.dqn import DQNAgent, NonFiniteLossError, ReplayBuffer  # noqa: E402
-from dlmkit.rl.evaluate import run_episodes, wilson_interval  # noqa: E402
-from dlmkit.rl.train import train  # noqa: E402
+from dlmkit.rl.evaluation import run_episodes, wilson_interval  # noqa: E402
+from dlmkit.rl.trainer import train  # noqa: E402
 
+REAL_EPISODES = 60  # training episodes of the test on the real env
 MAX_D = 2.0  # fake task: distance range of the starts (m)
 STEP = 0.1
 
@@ -137,7 +139,7 @@ def read_log(path):
 
 def test_config_round_trip_and_settings():
     cfg = setting("tuned", seed=4, hidden="64 64")
-    assert cfg.hidden == (64, 64) and cfg.seed == 4 and cfg.gamma == 0.99
+    assert cfg.hidden == (64, 64) and cfg.seed == 4 and cfg.gamma == 0.95
     assert DQNConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
     paper = setting("paper")
     assert (
@@ -149,6 +151,31 @@ def test_config_round_trip_and_settings():
         paper.target_unit,
         paper.hidden,
     ) == (0.999, 1e-3, 512, 10**7, 20, "episodes", (256, 256, 256))
+
+
+def test_the_settings_table_in_the_docs_matches_the_code():
+    import dataclasses
+
+    from dlmkit.rl.config import TUNED_DEVIATIONS
+
+    defaults = {f.name: f.default for f in dataclasses.fields(DQNConfig)}
+    text = (Path(__file__).parent.parent / "docs" / "train.md").read_text()
+    rows = [line.split(" | ") for line in text.splitlines() if line.startswith("| `")]
+    table = {r[0].strip("|` "): (r[1], r[2]) for r in rows if len(r) > 3}
+    for name, value, _ in TUNED_DEVIATIONS:
+        assert table.get(name) == (repr(defaults[name]), repr(value)), name
+        assert getattr(setting("tuned"), name) == value != getattr(setting("paper"), name)
+
+
+def test_package_names_are_the_functions_even_after_their_modules_are_imported():
+    import types
+
+    import dlmkit.rl
+    import dlmkit.rl.evaluation  # noqa: F401
+    import dlmkit.rl.trainer  # noqa: F401
+
+    for name in dlmkit.rl.__all__:
+        assert not isinstance(getattr(dlmkit.rl, name), types.ModuleType), name
 
 
 def test_config_rejects_bad_values():
@@ -254,7 +281,7 @@ def test_agent_beats_a_random_policy_on_an_easy_band(tmp_path):
         curriculum=Recorder(60),
     )
     assert result.finished and result.episodes == 60
-    from dlmkit.rl.train import load_policy
+    from dlmkit.rl.trainer import load_policy
 
     assert len(read_log(tmp_path / "run" / "eval.csv")) == 3
     load_policy(tmp_path / "run", "best")  # the best tested policy is kept
@@ -270,6 +297,34 @@ def test_agent_beats_a_random_policy_on_an_easy_band(tmp_path):
     random = run_episodes(Random(), env, starts, 40, seed=1, band=(0.1, 0.25))
     assert trained["success_rate"] >= 0.9
     assert trained["success_rate"] >= random["success_rate"] + 0.3
+
+
+def test_agent_learns_to_push_in_the_real_env(tmp_path):
+    # the pymunk warehouse, tuned setting, a small network: starts in the easiest fifth of the
+    # DLM; the trained greedy policy must beat a random one on the same 40 test starts
+    pytest.importorskip("pymunk")
+    from dlmkit.rl.evaluation import evaluate
+
+    cfg = setting(
+        "tuned",
+        curriculum="band:0:0.2",
+        episodes=REAL_EPISODES,
+        epsilon_episodes=REAL_EPISODES,
+        seed=0,
+        hidden=(64, 64),
+        batch_size=64,
+        learning_starts=64,
+        target_period=200,
+        lr=1e-3,
+        checkpoint_every=1000,
+        progress=False,
+    )
+    run = tmp_path / "run"
+    train(cfg, run)
+    kw = {"episodes": 40, "seed": 7, "band": (0.0, 0.2), "write": False}
+    trained = evaluate(run, **kw)
+    random = evaluate(run, random_policy=True, **kw)
+    assert trained["success_rate"] >= random["success_rate"] + 0.25, (trained, random)
 
 
 def test_curriculum_sees_every_episode_outcome(tmp_path):
@@ -420,6 +475,9 @@ def test_train_eval_plot_commands(tmp_path, capsys):
     assert report["total"] == 3 and 0 <= report["ci_low"] <= report["ci_high"] <= 1
     assert main(["eval", str(out), "--episodes", "2", "--random", "--epsilon", "0.1"]) == 0
     assert json.loads((out / "eps0.1-random-eval.json").read_text())["policy"] == "random"
+    assert main(["eval", str(out), "--episodes", "2", "--scripted"]) == 0
+    assert json.loads((out / "scripted-eval.json").read_text())["policy"] == "scripted"
+    assert main(["eval", str(out), "--random", "--scripted"]) == 2
     assert main(["plot", str(out), "-o", str(tmp_path / "curves.png")]) == 0
     assert (tmp_path / "curves.png").stat().st_size > 1000
     assert main(["train", "--resume", str(tmp_path / "nowhere")]) == 2

@@ -42,6 +42,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="test a uniformly random policy with the run's env settings (baseline)",
     )
     p.add_argument(
+        "--scripted",
+        action="store_true",
+        help="test a scripted pusher that reads the poses and knows no obstacles (what the "
+        "physics allows without learning)",
+    )
+    p.add_argument(
         "--epsilon", type=float, default=0.0, help="share of random actions in the test (0: greedy)"
     )
     p.add_argument(
@@ -56,10 +62,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import ConfigError
-    from ..rl.evaluate import evaluate
+    from ..rl.evaluation import evaluate
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes: must be >= 1, got {args.episodes}")
+    if args.random and args.scripted:
+        raise ConfigError("--random and --scripted: choose one baseline")
     for path in args.runs:
         res = evaluate(
             path,
@@ -67,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             band=tuple(args.band),
             random_policy=args.random,
+            scripted_policy=args.scripted,
             epsilon=args.epsilon,
             policy="best" if args.best else "final",
         )

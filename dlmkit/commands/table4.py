@@ -90,8 +90,8 @@ def run(args: argparse.Namespace) -> int:
         import signal
 
         from ..rl.config import config_changes, setting
-        from ..rl.evaluate import evaluate
-        from ..rl.train import train
+        from ..rl.evaluation import evaluate
+        from ..rl.trainer import train
 
         signal.signal(signal.SIGTERM, _raise_interrupt)
         changes = config_changes(args)
@@ -155,7 +155,7 @@ def collect(
 ) -> list[dict[str, Any]]:
     """Per preset: every seed's test result and their aggregate (mean of the per-seed rates
     with a t interval over seeds, and the pooled successes with a Wilson interval)."""
-    from ..rl.evaluate import wilson_interval
+    from ..rl.evaluation import wilson_interval
 
     rows = []
     for name in names:

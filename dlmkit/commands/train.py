@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("train: give either --out RUN_DIR (a new run) or --resume RUN_DIR")
     # A kill (SIGTERM) closes the logs like Ctrl-C does; the last checkpoint stays usable.
     signal.signal(signal.SIGTERM, _raise_interrupt)
-    from ..rl.train import train
+    from ..rl.trainer import train
 
     if args.resume:
         changes = config_changes(args)

@@ -89,6 +89,11 @@ class DQNConfig:
     stall_steps: int | None = _f(
         None, "truncate when the object moved < 2 cm in this many steps; None never (paper)"
     )
+    observation: str = _f(
+        "paper",
+        "state per step: paper (6 floats: object and goal as seen from the robot) or pose "
+        "(10: also the robot's heading and the object's yaw on the map)",
+    )
     robot_side: str = _f(
         "any",
         "robot start next to the object: any side, or behind it as "
@@ -157,6 +162,7 @@ class DQNConfig:
         choices = {
             "contact_mode": ("replace", "add"),
             "robot_side": ("any", "behind"),
+            "observation": ("paper", "pose"),
             "target_unit": ("episodes", "updates"),
             "loss": ("mse", "huber"),
             "epsilon_source": ("auto", "curriculum", "run"),
@@ -337,19 +343,22 @@ def _coerce(f: dataclasses.Field, value: Any) -> Any:
 TUNED_DEVIATIONS: tuple[tuple[str, Any, str], ...] = (
     (
         "control_period",
-        0.2,
-        "probe lever (untested alone): 0.1 s per action makes pushes of ~3 m take ~100+ steps; "
-        "twice the period halves the horizon the +1 has to travel through",
+        1.0,
+        "warehouse probe (NC, seed 0, 50-episode greedy tests every 100 episodes): 0.2 s per "
+        "action 0.02-0.16 up to episode 400, 0.5 s 0.14-0.44 up to 500, 1.0 s 0.68 at 400 and "
+        "0.74-0.80 at 500-700; a scripted pusher succeeds as often at 1.0 s (0.70) as at 0.1 s "
+        "(0.77). The paper points near 1 s: Table 4's mean travel (NC: robot 208 m per test) "
+        "needs >= 0.69 s per step at 0.3 m/s within 1000 steps, and 6 h per 1000 episodes at 70x "
+        "real time is ~1500 s of simulated time per episode",
     ),
     (
         "max_steps",
-        500,
-        "probe lever (untested alone): at 0.2 s/step 500 steps still cover 30 m of driving, the "
-        "same as 1000 x 0.1 s",
+        100,
+        "100 s per episode at 1.0 s per action, the time of the paper's 1000 steps at 0.1 s",
     ),
     (
         "stall_steps",
-        100,
+        20,
         "probe log: as epsilon fell the policy pinned itself to walls for the rest of the "
         "episode (contact share 0.3-0.5); ending stalled episodes (20 s without the object moving "
         "2 cm) stops filling the replay with them (untested alone)",
@@ -374,9 +383,11 @@ TUNED_DEVIATIONS: tuple[tuple[str, Any, str], ...] = (
     ),
     (
         "gamma",
-        0.99,
+        0.95,
         "probe finding 3: with fast target refreshes gamma 0.999 over-estimated Q (11-14 vs true "
-        "returns <= 3); 0.99 with a 2-5 k step refresh is the probe's suggestion (untested)",
+        "returns <= 3). At 1.0 s per action, 0.99 let mean Q climb 0.2 -> 0.73 while the greedy "
+        "test fell from 0.80 (episode 600) to 0.08 (900); 0.95 (= 0.99^5, the discount per second "
+        "of 0.99 at 0.2 s) kept it at 0.60-0.86 from episode 400 (warehouse, NC, seed 0)",
     ),
     (
         "target_unit",
@@ -385,17 +396,13 @@ TUNED_DEVIATIONS: tuple[tuple[str, Any, str], ...] = (
     ),
     (
         "target_period",
-        2500,
+        5000,
         "room probe (NC, 1000 episodes, seed 0, 50-episode tests every 100): a copy every 2500 "
         "updates (10 k env steps) kept mean Q near 0.05 and the test rising 0.38 -> 0.52 by "
         "episode 600, while 500 updates and a soft update (tau 0.005) both let mean Q climb to "
-        "1.3-2.0 and the test fall to 0.18-0.22 (the probe's finding 3 again)",
-    ),
-    (
-        "train_every",
-        4,
-        "throughput: 4 ms+ per update makes one update per step cost > 1 h per 10^6 steps here; "
-        "the probe learned its near-goal skill with one update per 4 steps",
+        "1.3-2.0 and the test fall to 0.18-0.22 (the probe's finding 3 again). At 1.0 s per "
+        "action (warehouse, NC, gamma 0.95, seed 0) 5000 updates (~100 episodes) gave tests of "
+        "0.66-0.80 over episodes 600-1000 against 0.50-0.86 with 2500",
     ),
     (
         "double_dqn",

@@ -131,6 +131,24 @@ class RandomPolicy(torch.nn.Module):
         return torch.rand(len(x), self.n_actions, generator=self.generator)
 
 
+class ScriptedPolicy(torch.nn.Module):
+    """The scripted pusher of :func:`dlmkit.envs.render.push_policy` as a Q-network stand-in:
+    it reads the poses from the env and drives behind the object, then through it toward the
+    goal, knowing no obstacles. A reference for what the physics allows without learning."""
+
+    def __init__(self, env: Any):
+        from ..envs.render import push_policy
+
+        super().__init__()
+        self.n_actions = int(env.action_space.n)
+        self._act = push_policy(env)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        out = torch.zeros(len(x), self.n_actions)
+        out[0, self._act(x[0].numpy())] = 1.0
+        return out
+
+
 def evaluate(
     run: str | Path,
     episodes: int = 200,
@@ -141,13 +159,14 @@ def evaluate(
     random_policy: bool = False,
     epsilon: float = 0.0,
     policy: str = "final",
+    scripted_policy: bool = False,
 ) -> dict[str, Any]:
     """Test the policy of a run directory (the paper's test) and write ``eval.json`` there.
 
     Parameters
     ----------
     run : path
-        A run directory of :func:`dlmkit.rl.train.train`.
+        A run directory of :func:`dlmkit.rl.trainer.train`.
     episodes : int
         Test episodes (paper: 200).
     seed : int
@@ -159,6 +178,8 @@ def evaluate(
         front for the random policy).
     random_policy : bool
         Test a uniformly random policy with the run's env settings instead (a baseline).
+    scripted_policy : bool
+        Test the :class:`ScriptedPolicy` pusher instead (a reference that needs no learning).
     epsilon : float
         Share of random actions in the test (0: greedy, the default).
     policy : {"final", "best"}
@@ -178,7 +199,7 @@ def evaluate(
     """
     from .dqn import set_threads
     from .starts import PusherTask
-    from .train import load_policy
+    from .trainer import load_policy
 
     run = Path(run)
     config, q = load_policy(run, policy)
@@ -187,6 +208,8 @@ def evaluate(
     set_threads(config.threads)
     task = PusherTask(config)
     env = task.env_factory(config, 0)
+    if scripted_policy:
+        q = ScriptedPolicy(env)
     res = run_episodes(q, env, task, episodes, seed=seed, band=band, epsilon=epsilon)
     records = res.pop("episodes")
     bins = config.band_bins
@@ -206,7 +229,7 @@ def evaluate(
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
     out = {
         "run": str(run),
-        "policy": "random" if random_policy else policy,
+        "policy": "random" if random_policy else "scripted" if scripted_policy else policy,
         "curriculum": config.curriculum,
         "setting": config.setting,
         "seed": config.seed,
@@ -222,8 +245,11 @@ def evaluate(
     if write:
         name = "eval.json" if tuple(band) == (0.0, 1.0) else f"eval-{band[0]:g}-{band[1]:g}.json"
         name = f"random-{name}" if random_policy else name
+        name = f"scripted-{name}" if scripted_policy else name
         name = f"eps{epsilon:g}-{name}" if epsilon > 0 else name
-        name = f"best-{name}" if policy == "best" and not random_policy else name
+        name = (
+            f"best-{name}" if policy == "best" and not (random_policy or scripted_policy) else name
+        )
         with atomic_path(run / name) as tmp:
             tmp.write_text(json.dumps(out, indent=2) + "\n")
     return out

@@ -80,6 +80,7 @@ class PusherTask:
             robot_object_weight=config.robot_object_weight,
             object_goal_weight=config.object_goal_weight,
             stall_steps=config.stall_steps,
+            observation=config.observation,
             dlm=self.dlm,
         )
 

@@ -708,7 +708,7 @@ class _Evaluator:
     """Greedy test episodes during training, on envs and a start stream of their own."""
 
     def __init__(self, config: DQNConfig, env_factory: Callable, starts: Any):
-        from .evaluate import run_episodes
+        from .evaluation import run_episodes
 
         self.config, self.starts = config, starts
         self.env = env_factory(config, 10_000)
