@@ -473,6 +473,7 @@ def test_train_eval_plot_commands(tmp_path, capsys):
     assert main(["eval", str(out), "--episodes", "3", "--json"]) == 0
     report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert report["total"] == 3 and 0 <= report["ci_low"] <= report["ci_high"] <= 1
+    assert sum(b["total"] for b in report["per_clearance"]) == 3
     assert main(["eval", str(out), "--episodes", "2", "--random", "--epsilon", "0.1"]) == 0
     assert json.loads((out / "eps0.1-random-eval.json").read_text())["policy"] == "random"
     assert main(["eval", str(out), "--episodes", "2", "--scripted"]) == 0

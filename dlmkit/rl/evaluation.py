@@ -4,6 +4,7 @@ robot and the object."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from pathlib import Path
@@ -94,9 +95,11 @@ def run_episodes(
                     a = int(q(x).argmax(1))
             o, _, terminated, truncated, info = env.step(a)
             steps += 1
+        clearance = getattr(starts, "clearance", None)
         records.append(
             {
                 "start_difficulty": starts.difficulty(options),
+                "start_clearance": clearance(options) if clearance else math.nan,
                 "success": bool(terminated) and bool(info.get("is_success", False)),
                 "steps": steps,
                 "robot_travel": float(info.get("robot_travel", math.nan)),
@@ -117,6 +120,11 @@ def run_episodes(
         "mean_steps": float(np.mean([r["steps"] for r in records])) if n else 0.0,
         "episodes": records,
     }
+
+
+#: Edges (m) of the start-clearance bins of :func:`evaluate` (object footprint to the nearest
+#: wall or obstacle): a disc robot cannot get between a wall and an object that starts at it.
+CLEARANCE_BINS = (0.0, 0.1, 0.2, 0.35, 0.6, math.inf)
 
 
 class RandomPolicy(torch.nn.Module):
@@ -190,7 +198,9 @@ def evaluate(
     -------
     dict
         The numbers of :func:`run_episodes` without the per-episode list, plus the run's
-        curriculum, setting, seed, training episodes and wall time, and success per band.
+        curriculum, setting, seed, training episodes and wall time, success per band of the
+        total DLM (``per_band``) and per start clearance (``per_clearance``,
+        :data:`CLEARANCE_BINS`).
 
     Raises
     ------
@@ -225,6 +235,16 @@ def evaluate(
                 "total": len(inside),
             }
         )
+    per_clearance = []
+    for lo, hi in itertools.pairwise(CLEARANCE_BINS):
+        inside = [r["success"] for r in records if lo <= r["start_clearance"] < hi]
+        per_clearance.append(
+            {
+                "clearance": [lo, hi if math.isfinite(hi) else None],
+                "successes": int(sum(inside)),
+                "total": len(inside),
+            }
+        )
     summary_path = run / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
     out = {
@@ -241,6 +261,7 @@ def evaluate(
         "train_wall_time": summary.get("wall_time"),
         **res,
         "per_band": per_band,
+        "per_clearance": per_clearance,
     }
     if write:
         name = "eval.json" if tuple(band) == (0.0, 1.0) else f"eval-{band[0]:g}-{band[1]:g}.json"

@@ -64,6 +64,7 @@ class PusherTask:
         self.map = load_task_map(config)
         self.dlm = dlm if dlm is not None else build_dlm(self.map)
         self.sampler = StartSampler(self.dlm, self.map)
+        self._static = None  # walls and obstacles as shapely geometry, for clearance()
 
     def env_factory(self, config: DQNConfig, index: int = 0):
         """A :class:`~dlmkit.envs.PusherEnv` with the config's env settings."""
@@ -101,6 +102,14 @@ class PusherTask:
             "object_pose": tuple(float(v) for v in obj),
             "robot_pose": tuple(float(v) for v in robot),
         }
+
+    def clearance(self, options: dict[str, Any]) -> float:
+        """Metres from the object's start footprint to the nearest wall or obstacle."""
+        if self._static is None:
+            m = self.map
+            self._static = [m.boundary_polygon.exterior] + [o.geometry for o in m.obstacles]
+        shape = self.map.object.geometry(*options["object_pose"])
+        return float(min(g.distance(shape) for g in self._static))
 
     def difficulty(self, options: dict[str, Any]) -> float:
         """Total-DLM value of the cell holding the object's start."""
