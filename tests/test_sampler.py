@@ -4,7 +4,6 @@ unreachable cells or the wall band; seeding; errors; the robot pose helper; spee
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +11,7 @@ import pytest
 import shapely
 from shapely.geometry import Point, Polygon
 
+from dlmkit.collision import CollisionChecker
 from dlmkit.dlm import build_dlm
 from dlmkit.errors import ConfigError, SamplingError
 from dlmkit.maps import load_map, map_from_dict
@@ -305,16 +305,16 @@ def test_sampler_pickles_without_fcl_objects(world):
     assert np.array_equal(s.sample(0, 1, n=20), t.sample(0, 1, n=20))
 
 
-def test_ten_thousand_warehouse_poses_in_well_under_a_second():
+def test_ten_thousand_warehouse_poses_are_valid_and_in_band():
+    # the speed is measured by benchmarks/sampler.py, beside a plain per-pose loop
     m = load_map(ROOT / "examples" / "maps" / "warehouse.yaml")
     s = StartSampler(build_dlm(m), m, seed=0)
-    s.sample(0.0, 1.0, n=10)  # FCL set-up is not part of the rate
-    t = time.perf_counter()
-    poses = s.sample(0.0, 1.0, n=10_000)
-    dt = time.perf_counter() - t
-    print(f"10000 warehouse poses, band [0, 1): {dt:.3f} s")
+    poses = s.sample(0.0, 0.5, n=10_000)
     assert poses.shape == (10_000, 3)
-    assert dt < 0.6
+    v = s.value_of(poses)
+    assert ((v >= 0.0) & (v < 0.5)).all()
+    checker = CollisionChecker(m, m.object)
+    assert all(checker.is_free(*p) for p in poses[::50])
 
 
 # ------------------------------------------------------------------------------ CLI and docs
