@@ -120,6 +120,13 @@ def test_nc_is_the_whole_map_for_1000_episodes():
     assert _run_lengths(c) == [((0.0, 1.0), 1000)]
 
 
+def test_quantile_ade_presets_split_the_map_by_area():
+    c = preset("PP1Q")
+    assert isinstance(c, AdaptiveCurriculum) and c.mode == "quantile" and c.p_success == 0.8
+    assert c.band() == (0.0, 0.5) and preset("PP1").mode == "value"
+    assert preset("PP2Q").p_success == 0.9
+
+
 @pytest.mark.parametrize("name, p", [("PP1", 0.8), ("PP2", 0.9)])
 def test_pp_presets_are_ade(name, p):
     c = preset(name)

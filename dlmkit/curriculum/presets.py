@@ -1,4 +1,5 @@
-"""Named curricula: the paper's Table 4 (NC, UU1 … CCD3, PP1, PP2) and dlmkit's own (GS).
+"""Named curricula: the paper's Table 4 (NC, UU1 … CCD3, PP1, PP2) and dlmkit's own (PP1Q,
+PP2Q, GS).
 
 Manual names are partition + lengths: U / CV / CC (uniform, convex, concave region partition,
 eq. 12) followed by U1, U2 (uniform lengths), I1–I3 (increasing), D1–D3 (decreasing).
@@ -39,7 +40,7 @@ _N_UNIT = 500
 def preset_names() -> list[str]:
     """All preset names, in the order of Table 4, then dlmkit's own."""
     manual = [p + code for p in PARTITION_CODES for code in LENGTH_CODES]
-    return ["NC", *manual, "PP1", "PP2", "GS"]
+    return ["NC", *manual, "PP1", "PP2", "PP1Q", "PP2Q", "GS"]
 
 
 def preset(name: str, **overrides: Any) -> Curriculum:
@@ -48,7 +49,7 @@ def preset(name: str, **overrides: Any) -> Curriculum:
     Parameters
     ----------
     name : str
-        ``NC``, ``UU1`` … ``CCD3``, ``PP1``, ``PP2`` or ``GS``.
+        ``NC``, ``UU1`` … ``CCD3``, ``PP1``, ``PP2``, ``PP1Q``, ``PP2Q`` or ``GS``.
     **overrides
         Keyword arguments passed on to the curriculum's constructor (e.g. ``seed`` for ``GS``,
         ``max_episodes`` for ``PP2``).
@@ -56,8 +57,11 @@ def preset(name: str, **overrides: Any) -> Curriculum:
     Notes
     -----
     ``NC`` decays ε over each 500 episodes, the same schedule as PP1 when no stage repeats;
-    manual presets restart ε with every stage. ``GS`` is :class:`GoodStartsCurriculum` with a
-    budget of 1000 episodes, for comparison with Table 4.
+    manual presets restart ε with every stage. ``PP1Q`` and ``PP2Q`` are PP1 and PP2 with
+    regions of equal area (quantiles of the total DLM) instead of equal value: the other
+    reading of the paper's "uniformly partitioned by the size of the whole environment".
+    ``GS`` is :class:`GoodStartsCurriculum` with a budget of 1000 episodes, for comparison
+    with Table 4.
 
     Raises
     ------
@@ -75,10 +79,18 @@ def preset(name: str, **overrides: Any) -> Curriculum:
     key = name.strip().upper() if isinstance(name, str) else name
     if key == "NC":
         return NoCurriculum(**{"episodes": _EPISODES, "epsilon_period": _N_UNIT, **overrides})
-    if key in ("PP1", "PP2"):
-        p = 0.8 if key == "PP1" else 0.9
+    if key in ("PP1", "PP2", "PP1Q", "PP2Q"):
+        p = 0.8 if key.startswith("PP1") else 0.9
+        mode = "quantile" if key.endswith("Q") else "value"
         return AdaptiveCurriculum(
-            **{"p_success": p, "n_unit": _N_UNIT, "n_c": 30, "regions": 2, **overrides}
+            **{
+                "p_success": p,
+                "n_unit": _N_UNIT,
+                "n_c": 30,
+                "regions": 2,
+                "mode": mode,
+                **overrides,
+            }
         )
     if key == "GS":
         return GoodStartsCurriculum(**{"max_episodes": _EPISODES, **overrides})

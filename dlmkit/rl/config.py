@@ -63,7 +63,7 @@ class DQNConfig:
     )
     curriculum: str = _f(
         "PP1",
-        "curriculum preset: NC, UU1 ... CCD3, PP1, PP2, GS, or "
+        "curriculum preset: NC, UU1 ... CCD3, PP1, PP2, PP1Q, PP2Q, GS, or "
         "band:LOW:HIGH (a fixed band of the total DLM)",
     )
     episodes: int | None = _f(

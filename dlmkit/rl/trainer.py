@@ -86,7 +86,7 @@ EVAL_COLUMNS = (
 _CKPT_VERSION = 1
 # Budgets of curricula that have none of their own (ADE stops only after its last stage):
 # the paper restricted PP1 to 1000 episodes and reports PP2 after 2000.
-_BUDGETS = {"PP2": 2000}
+_BUDGETS = {"PP2": 2000, "PP2Q": 2000}
 _DEFAULT_BUDGET = 1000
 
 
