@@ -178,7 +178,7 @@ def collect(
                 "seeds": [r["seed"] for r in runs],
                 "per_seed": [f"{r['successes']}/{r['total']}" for r in runs],
                 "mean_rate": mean,
-                "seed_ci": [mean - half, mean + half],
+                "seed_ci": [max(0.0, mean - half), min(1.0, mean + half)],  # a rate stays in [0, 1]
                 "pooled": f"{s}/{n}",
                 "pooled_rate": s / n,
                 "pooled_ci": [lo, hi],
