@@ -200,6 +200,12 @@ class PusherEnv(gym.Env):
 
     D is the diagonal of the map's bounding box plus 1 m.
 
+    ``observation="pose"`` gives ``Box(30,)``: 10 floats per step, the six above and then
+    cos and sin of the robot's heading on the map and of the object's yaw times 2 pi / its
+    symmetry period (a rectangle's yaw enters doubled; a disc gives 1, 0). The paper's six
+    floats do not change when robot and object turn together about the goal, so they cannot
+    tell where the walls are; these four can.
+
     ## Rewards
 
     * ``success_reward`` (+1) when the object's centre comes within ``d_success`` of the goal;
@@ -265,7 +271,8 @@ class PusherEnv(gym.Env):
     render_mode : {None, "rgb_array"}
     control_period : float, default 0.1
         Seconds per step (the paper does not give it; 0.1 s is a common ROS ``cmd_vel`` rate
-        and lets a 1000-step episode cover 30 m of driving).
+        and lets a 1000-step episode cover 30 m of driving). DQN learns the warehouse far
+        better at 1.0 s, which the paper's own figures point to (``docs/train.md``).
     d_success : float, default 0.5
         Success radius in metres (not given by the paper; 0.5 m was the only value with which a
         DQN probe learned, see ``shared/notes/dqn-pusher-probe.md``; 0.3 m keeps the goal
@@ -278,6 +285,8 @@ class PusherEnv(gym.Env):
     contact_bodies : {"both", "robot"}, default "both"
         Whose contacts with walls and obstacles are collisions: the paper says only "collides
         with obstacles or walls"; we count the pushed object's too.
+    observation : {"paper", "pose"}, default "paper"
+        The paper's 18 floats, or 30 with the robot's heading and the object's yaw.
     stall_steps : int or None, default None
         End the episode (truncation) when the object has moved less than ``stall_distance``
         (default 0.02 m) for this many steps; None never does (the paper).
