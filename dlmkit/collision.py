@@ -72,6 +72,9 @@ class CollisionChecker:
     m : Map
     footprint : Footprint
         The body to check (``m.object`` or ``m.robot``).
+    wall_margin : float
+        Metres the footprint must also keep from the boundary (0: touching is free); the
+        start sampler passes the DLM's wall band, so that no start lies in it at its own yaw.
 
     Examples
     --------
@@ -84,15 +87,16 @@ class CollisionChecker:
     (True, False, False)
     """
 
-    def __init__(self, m: Map, footprint: Footprint):
+    def __init__(self, m: Map, footprint: Footprint, wall_margin: float = 0.0):
         self.map = m
         self.footprint = footprint
         objects = [obj for o in m.obstacles for obj in _obstacle_objects(o)]
         x0, y0, x1, y1 = m.bounds
         margin = footprint.radius + 1.0
-        outside = box(x0 - margin, y0 - margin, x1 + margin, y1 + margin).difference(
-            Polygon(m.boundary)
-        )
+        inner = Polygon(m.boundary)
+        if wall_margin > 0:
+            inner = inner.buffer(-wall_margin, join_style="mitre")
+        outside = box(x0 - margin, y0 - margin, x1 + margin, y1 + margin).difference(inner)
         tris = shapely.constrained_delaunay_triangles(outside)
         objects += [
             fcl.CollisionObject(_prism(np.asarray(t.exterior.coords)[:3]), fcl.Transform())
@@ -104,7 +108,7 @@ class CollisionChecker:
         self._objects = objects  # keep the geometry alive as long as the manager
         self._body = [fcl.CollisionObject(g, fcl.Transform()) for g in _footprint_geoms(footprint)]
         self._request = _request()
-        self._boundary = Polygon(m.boundary)
+        self._boundary = inner
         shapely.prepare(self._boundary)
 
     def is_free(self, x: float, y: float, yaw: float = 0.0) -> bool:

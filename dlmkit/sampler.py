@@ -126,6 +126,12 @@ class StartSampler:
     attempts : int
         FCL checks allowed per requested pose before :class:`SamplingError`.
 
+    Notes
+    -----
+    Object poses are collision-free by an exact FCL check at their own yaw, and keep the
+    footprint ``dlm.options.wall_band`` metres from the boundary when the DLM excludes the wall
+    band (its default): a cell outside the band may still hold a yaw that reaches into it.
+
     Examples
     --------
     >>> from dlmkit.maps import map_from_dict
@@ -204,8 +210,10 @@ class StartSampler:
 
     def _checker(self) -> tuple[CollisionChecker, CollisionChecker]:
         if self._checkers is None:
+            opts = getattr(self.dlm, "options", None)
+            band = opts.wall_band if opts is not None and opts.exclude_wall_band else 0.0
             self._checkers = (
-                CollisionChecker(self.map, self.map.object),
+                CollisionChecker(self.map, self.map.object, wall_margin=band),
                 CollisionChecker(self.map, self.map.robot),
             )
         return self._checkers

@@ -168,6 +168,41 @@ def test_wall_band_is_never_sampled(world):
     assert not dlm.cspace.near_wall[rows, cols].any()
 
 
+@pytest.mark.parametrize("band", [0.05, 0.3])
+def test_sampled_footprints_keep_the_wall_band_at_their_own_yaw(world, band):
+    """A cell outside the band may hold yaws that reach into it; the sampler must not draw
+    them (shapely distance, independent of FCL)."""
+    m, _ = world
+    dlm = build_dlm(m, wall_band=band)
+    poses = StartSampler(dlm, m, seed=5).sample(0.0, 1.0, n=1500)
+    wall = Polygon(m.boundary).exterior
+    gap = np.array([wall.distance(Polygon(m.object.vertices_at(*p))) for p in poses])
+    assert gap.min() >= band - 1e-6
+    # and the band is a margin, not a ban: poses just outside it are drawn
+    assert gap.min() < band + 0.1
+    assert _shapely_free(m, m.object, poses).all()
+
+
+def test_checker_wall_margin_matches_shapely_distance():
+    m = map_from_dict(POLYGONS)
+    checker = CollisionChecker(m, m.object, wall_margin=0.25)
+    plain = CollisionChecker(m, m.object)
+    wall = Polygon(m.boundary).exterior
+    rng = np.random.default_rng(7)
+    poses = np.column_stack(
+        [rng.uniform(0, 6, 3000), rng.uniform(0, 4, 3000), rng.uniform(-math.pi, math.pi, 3000)]
+    )
+    ref = _shapely_free(m, m.object, poses) & np.array(
+        [wall.distance(Polygon(m.object.vertices_at(*p))) >= 0.25 for p in poses]
+    )
+    got = checker.free(poses)
+    near = np.array(
+        [abs(wall.distance(Polygon(m.object.vertices_at(*p))) - 0.25) < 1e-3 for p in poses]
+    )
+    assert (got == ref)[~near].all()
+    assert got.sum() < plain.free(poses).sum()  # the margin removed poses
+
+
 def test_poses_are_spread_inside_the_cell_not_at_its_centre(world):
     m, dlm = world
     s = StartSampler(dlm, m, seed=4)
