@@ -187,6 +187,76 @@ def test_config_rejects_bad_values():
         setting("paper", loss="l1")
     with pytest.raises(ConfigError, match="unknown"):
         DQNConfig.from_dict({"gama": 0.9})
+    with pytest.raises(ConfigError, match="config.wall_band"):
+        setting("paper", wall_band=-0.1)
+    with pytest.raises(ConfigError, match="config.epsilon_fraction"):
+        setting("paper", epsilon_fraction=0.0)
+
+
+def test_epsilon_fraction_runs_the_decay_faster_then_holds():
+    from dlmkit.curriculum import preset
+    from dlmkit.rl.trainer import _epsilon
+
+    for source, make in (("curriculum", lambda: preset("PP1")), ("run", lambda: None)):
+        full = setting("paper", epsilon_source=source, epsilon_episodes=500)
+        half = full.replace(epsilon_fraction=0.5)
+        cur_full, cur_half = make(), make()
+        eps_full, eps_half = [], []
+        for k in range(500):
+            eps_full.append(_epsilon(full, cur_full, k))
+            eps_half.append(_epsilon(half, cur_half, k))
+            for c in (cur_full, cur_half):
+                if c is not None:
+                    c.update(False)
+        assert eps_full[0] == eps_half[0] == 1.0
+        assert eps_full[-1] == pytest.approx(0.1) and eps_half[-1] == pytest.approx(0.1)
+        assert eps_half[250:] == pytest.approx([0.1] * 250)  # held after half the decay
+        assert eps_half[100] == pytest.approx(eps_full[200], abs=2e-3)  # twice as fast
+
+
+def test_task_dlm_uses_the_configs_wall_band():
+    from dlmkit.rl.starts import PusherTask
+
+    task = PusherTask(setting("paper", map="room", wall_band=0.2))
+    assert task.dlm.options.wall_band == 0.2
+    rng = np.random.default_rng(0)
+    wall = task.map.boundary_polygon.exterior
+    for _ in range(50):
+        pose = task.draw((0.0, 1.0), "total", "value", rng)["object_pose"]
+        assert wall.distance(task.map.object.geometry(*pose)) >= 0.2 - 1e-6
+
+
+@pytest.mark.parametrize("n", [1, 3, 5])
+def test_n_step_transitions_match_a_direct_sum(n):
+    """Two episodes (one terminated, one truncated) against sums written out per step."""
+    from dlmkit.rl.dqn import NStepWriter
+
+    gamma = 0.9
+    rng = np.random.default_rng(n)
+    buf, writer = ReplayBuffer(1, capacity=64), NStepWriter(n, gamma)
+    expected = []
+    for length, terminal in ((7, True), (4, False)):
+        rewards = rng.normal(size=length)
+        for t in range(length):
+            end = t == length - 1
+            writer.push(
+                buf,
+                np.array([t], np.float32),
+                t % 6,
+                rewards[t],
+                np.array([t + 1], np.float32),
+                terminated=terminal and end,
+                ended=end,
+            )
+        for t in range(length):
+            k = min(n, length - t)
+            ret = sum(gamma**j * rewards[t + j] for j in range(k))
+            expected.append((t, ret, t + k, terminal and t + k == length, k))
+    assert len(buf) == len(expected) == 11
+    for row, (t, ret, nxt, done, k) in enumerate(expected):
+        assert buf.obs[row, 0] == t and buf.next_obs[row, 0] == nxt
+        assert buf.reward[row] == pytest.approx(ret, abs=1e-5)
+        assert bool(buf.done[row]) == done and buf.steps[row] == k
 
 
 def test_replay_grows_contiguously_and_wraps():
@@ -351,8 +421,9 @@ def _final_state(out):
     return state, rows
 
 
-def test_resume_after_interrupt_is_bit_identical(tmp_path):
-    cfg = small_config(episodes=14, checkpoint_every=4, n_envs=1)
+@pytest.mark.parametrize("n_step", [1, 3])
+def test_resume_after_interrupt_is_bit_identical(tmp_path, n_step):
+    cfg = small_config(episodes=14, checkpoint_every=4, n_envs=1, n_step=n_step)
     kw = dict(starts=LineStarts())
     train(cfg, tmp_path / "whole", env_factory=fake_factory(), curriculum=Recorder(14), **kw)
     # Interrupt in the middle of episode 10, after the checkpoint at episode 8.

@@ -102,6 +102,11 @@ class DQNConfig:
     robot_distance: tuple[float, float] = _f(
         (0.3, 1.0), "robot start distance (m) from the object's outline; paper silent"
     )
+    wall_band: float = _f(
+        0.05,
+        "DLM wall band (m): no object start has its footprint nearer the boundary (eq. 11); "
+        "paper silent",
+    )
     # -- network and learning -----------------------------------------------------------------
     hidden: tuple[int, ...] = _f((256, 256, 256), "hidden layer sizes of the Q-network MLP")
     gamma: float = _f(0.999, "discount factor")
@@ -110,6 +115,7 @@ class DQNConfig:
     buffer_size: int = _f(10_000_000, "replay capacity (allocated as it fills)")
     learning_starts: int = _f(512, "transitions stored before the first update; paper silent")
     train_every: int = _f(1, "one update per this many stored transitions (paper: every step)")
+    n_step: int = _f(1, "rewards summed per stored transition (n-step returns; paper: 1)")
     target_period: int = _f(20, "target network refresh period (paper: K = 20 episodes)")
     target_unit: str = _f("episodes", "unit of target_period: episodes or updates")
     tau: float = _f(1.0, "target refresh: 1 copies (paper), < 1 is a soft (Polyak) update")
@@ -125,6 +131,11 @@ class DQNConfig:
         "the curriculum's; run: always linear over the run",
     )
     epsilon_episodes: int = _f(1000, "length of the linear-over-the-run decay (episodes)")
+    epsilon_fraction: float = _f(
+        1.0,
+        "share of each decay (the run's or the curriculum's unit) after which epsilon holds "
+        "its end value (paper: 1, the whole decay)",
+    )
     # -- speed --------------------------------------------------------------------------------
     n_envs: int = _f(1, "envs stepped together (batched acting); resume is exact only for 1")
     threads: int = _f(1, "torch intra-op threads")
@@ -178,6 +189,7 @@ class DQNConfig:
             "batch_size",
             "buffer_size",
             "train_every",
+            "n_step",
             "target_period",
             "n_envs",
             "threads",
@@ -206,6 +218,12 @@ class DQNConfig:
                 raise ConfigError(f"config.{name}: must be a positive number, got {v!r}")
         if not 0 < self.gamma <= 1:
             raise ConfigError(f"config.gamma: must be in (0, 1], got {self.gamma}")
+        if not (isinstance(self.wall_band, (int, float)) and 0 <= self.wall_band < math.inf):
+            raise ConfigError(f"config.wall_band: must be a number >= 0, got {self.wall_band!r}")
+        if not 0 < self.epsilon_fraction <= 1:
+            raise ConfigError(
+                f"config.epsilon_fraction: must be in (0, 1], got {self.epsilon_fraction}"
+            )
         if not 0 < self.tau <= 1:
             raise ConfigError(f"config.tau: must be in (0, 1], got {self.tau}")
         if self.grad_clip is not None and not self.grad_clip > 0:
@@ -424,6 +442,30 @@ TUNED_DEVIATIONS: tuple[tuple[str, Any, str], ...] = (
         "SB3's default; bounds the gradient of the large early TD errors (untested alone)",
     ),
     ("grad_clip", 10.0, "SB3's default max_grad_norm (untested alone)"),
+    (
+        "wall_band",
+        0.3,
+        "test of final policies (tuned, band 0.05, 200 starts anywhere): success 0.33-0.56 with "
+        "the pallet's footprint < 0.3 m from a wall and 0.45-0.61 at 0.3-0.5 m, against 0.85 "
+        "beyond 0.5 m (NC seed 0 and PP1 seed 2 alike); the paper removes starts near walls "
+        "(eq. 11) without a width; 0.3 m is the robot's diameter, the room it needs to get "
+        "between the wall and the pallet",
+    ),
+    (
+        "n_step",
+        3,
+        "warehouse screen (PP1, seed 0, wall band 0.3, epsilon_fraction 0.5, 50-episode tests): "
+        "3-step returns tested 0.36 at episode 200 and 0.76 at 300, one-step returns 0.12 and "
+        "0.28; with one target copy per ~100 episodes a one-step return moves the success "
+        "reward back one step per copy",
+    ),
+    (
+        "epsilon_fraction",
+        0.5,
+        "warehouse screen (PP1, seed 0, wall band 0.3): epsilon at 0.1 after half of each "
+        "500-episode unit tested 0.52 at episode 500 and 0.74 at 1000, the full-length decay "
+        "0.44 and 0.64 (the ADE gate failed in both)",
+    ),
     (
         "epsilon_source",
         "curriculum",

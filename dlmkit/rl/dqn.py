@@ -9,6 +9,7 @@ buffer, no per-step allocations), and acts in ``inference_mode`` on all envs at 
 
 from __future__ import annotations
 
+import collections
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -20,7 +21,14 @@ from torch import nn
 from ..errors import CheckpointError, TrainingError
 from .config import DQNConfig
 
-__all__ = ["QNetwork", "ReplayBuffer", "DQNAgent", "NonFiniteLossError", "set_threads"]
+__all__ = [
+    "QNetwork",
+    "ReplayBuffer",
+    "NStepWriter",
+    "DQNAgent",
+    "NonFiniteLossError",
+    "set_threads",
+]
 
 
 class NonFiniteLossError(TrainingError):
@@ -103,6 +111,7 @@ class ReplayBuffer:
         action = np.zeros(n, np.int64)
         reward = np.zeros(n, np.float32)
         done = np.zeros(n, np.float32)
+        steps = np.ones(n, np.float32)  # rewards summed in the transition (n-step returns)
         # Target Q-values of next_obs and the target-network version they were computed with
         # (-1: not yet); see DQNAgent.update.
         target_q = np.zeros((n, self.n_actions), np.float32)
@@ -111,6 +120,7 @@ class ReplayBuffer:
             k = min(len(self), len(old))
             obs[:k], next_obs[:k] = self.obs[:k], self.next_obs[:k]
             action[:k], reward[:k], done[:k] = self.action[:k], self.reward[:k], self.done[:k]
+            steps[:k] = self.steps[:k]
             target_q[:k], version[:k] = self.target_q[:k], self.version[:k]
         self.obs, self.next_obs, self.action, self.reward, self.done = (
             obs,
@@ -119,10 +129,11 @@ class ReplayBuffer:
             reward,
             done,
         )
-        self.target_q, self.version = target_q, version
+        self.target_q, self.version, self.steps = target_q, version, steps
         # Views share memory with the arrays: writes through numpy are seen by torch.
         self._t = tuple(torch.from_numpy(a) for a in (obs, action, reward, next_obs, done))
         self.t_target_q, self.t_version = torch.from_numpy(target_q), torch.from_numpy(version)
+        self.t_steps = torch.from_numpy(steps)
 
     @property
     def allocated(self) -> int:
@@ -132,9 +143,16 @@ class ReplayBuffer:
         return min(self.added, self.capacity)
 
     def add(
-        self, obs: np.ndarray, action: int, reward: float, next_obs: np.ndarray, terminated: bool
+        self,
+        obs: np.ndarray,
+        action: int,
+        reward: float,
+        next_obs: np.ndarray,
+        terminated: bool,
+        steps: int = 1,
     ) -> None:
-        """Store one transition (``terminated``, not truncated, cuts the bootstrap)."""
+        """Store one transition (``terminated``, not truncated, cuts the bootstrap); ``steps``
+        rewards are summed in ``reward`` (its bootstrap is discounted by gamma ** steps)."""
         i = self.added % self.capacity
         if i >= self.allocated:
             self._alloc(min(2 * self.allocated, self.capacity))
@@ -143,6 +161,7 @@ class ReplayBuffer:
         self.action[i] = action
         self.reward[i] = reward
         self.done[i] = terminated
+        self.steps[i] = steps
         self.version[i] = -1
         self.added += 1
 
@@ -171,6 +190,7 @@ class ReplayBuffer:
             "action": torch.from_numpy(self.action[pos]),
             "reward": torch.from_numpy(self.reward[pos]),
             "done": torch.from_numpy(self.done[pos]),
+            "steps": torch.from_numpy(self.steps[pos]),
         }
 
     def load_chunk(self, data: dict[str, torch.Tensor]) -> None:
@@ -198,8 +218,55 @@ class ReplayBuffer:
         self.action[pos] = data["action"].numpy()
         self.reward[pos] = data["reward"].numpy()
         self.done[pos] = data["done"].numpy()
+        self.steps[pos] = data["steps"].numpy() if "steps" in data else 1.0
         self.version[pos] = -1
         self.added += n
+
+
+class NStepWriter:
+    """Turns one env's steps into n-step transitions for the replay.
+
+    Each stored transition is (s_t, a_t, r_t + γ r_{t+1} + … + γ^{k-1} r_{t+k-1}, s_{t+k},
+    terminated) with k = n, or fewer for the last steps of an episode, which are written when
+    it ends (a terminal cuts the bootstrap, a truncation keeps it).
+
+    Examples
+    --------
+    >>> buf, w = ReplayBuffer(1, capacity=8), NStepWriter(2, gamma=0.5)
+    >>> for t in range(3):
+    ...     w.push(buf, np.full(1, t, np.float32), 0, 1.0, np.full(1, t + 1, np.float32),
+    ...            terminated=t == 2, ended=t == 2)
+    >>> buf.reward[:3].tolist(), buf.next_obs[:3, 0].tolist(), buf.steps[:3].tolist()
+    ([1.5, 1.5, 1.0], [2.0, 3.0, 3.0], [2.0, 2.0, 1.0])
+    """
+
+    def __init__(self, n: int, gamma: float):
+        self.n, self.gamma = int(n), float(gamma)
+        self._pending: collections.deque = collections.deque()
+
+    def push(
+        self,
+        replay: ReplayBuffer,
+        obs: np.ndarray,
+        action: int,
+        reward: float,
+        next_obs: np.ndarray,
+        terminated: bool,
+        ended: bool,
+    ) -> None:
+        """Record one step; write every transition whose n steps (or episode) are complete."""
+        self._pending.append((obs.copy(), int(action), float(reward)))
+        if len(self._pending) == self.n:
+            self._write(replay, next_obs, terminated)
+        if ended:
+            while self._pending:
+                self._write(replay, next_obs, terminated)
+
+    def _write(self, replay: ReplayBuffer, next_obs: np.ndarray, terminated: bool) -> None:
+        ret = sum(self.gamma**k * r for k, (_, _, r) in enumerate(self._pending))
+        steps = len(self._pending)
+        obs, action, _ = self._pending.popleft()
+        replay.add(obs, action, ret, next_obs, terminated, steps)
 
 
 class DQNAgent:
@@ -235,6 +302,8 @@ class DQNAgent:
         self.use_cache = bool(config.target_cache) and config.tau >= 1.0
         self.target_version = 0
         self._gamma = float(config.gamma)
+        self._gamma_t = torch.tensor(self._gamma, dtype=torch.float32)
+        self._multi_step = config.n_step > 1
         self._huber = config.loss == "huber"
 
     @torch.inference_mode()
@@ -284,7 +353,10 @@ class DQNAgent:
                 next_v = next_q.gather(1, best).squeeze(1)
             else:
                 next_v = next_q.max(1).values
-            y = reward + self._gamma * (1.0 - done) * next_v
+            if self._multi_step:
+                y = reward + self._gamma_t.pow(replay.t_steps[idx]) * (1.0 - done) * next_v
+            else:
+                y = reward + self._gamma * (1.0 - done) * next_v
         q_sa = self.q(obs).gather(1, action.unsqueeze(1)).squeeze(1)
         if self._huber:
             loss = nn.functional.smooth_l1_loss(q_sa, y)

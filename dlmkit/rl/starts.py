@@ -53,7 +53,7 @@ class PusherTask:
     config : DQNConfig
         Env fields (d_success, control_period, rewards, …) and the robot placement.
     dlm : DifficultyMap, optional
-        Built with default options from the map when None.
+        Built from the map with the config's wall band when None.
     """
 
     def __init__(self, config: DQNConfig, dlm: Any = None):
@@ -62,7 +62,7 @@ class PusherTask:
 
         self.config = config
         self.map = load_task_map(config)
-        self.dlm = dlm if dlm is not None else build_dlm(self.map)
+        self.dlm = dlm if dlm is not None else build_dlm(self.map, wall_band=config.wall_band)
         self.sampler = StartSampler(self.dlm, self.map)
         self._static = None  # walls and obstacles as shapely geometry, for clearance()
 

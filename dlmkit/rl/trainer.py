@@ -40,7 +40,7 @@ import torch
 from ..errors import CheckpointError, ConfigError
 from ..io import atomic_path
 from .config import DQNConfig
-from .dqn import DQNAgent, ReplayBuffer, set_threads
+from .dqn import DQNAgent, NStepWriter, ReplayBuffer, set_threads
 
 __all__ = [
     "train",
@@ -130,8 +130,16 @@ def _epsilon(config: DQNConfig, curriculum: Any, episode: int) -> float:
     if source == "auto":
         source = "curriculum" if isinstance(curriculum, AdaptiveCurriculum) else "run"
     if source == "curriculum":
-        return float(curriculum.exploration())
-    return linear_epsilon(episode, config.epsilon_episodes, *config.epsilon)
+        eps = float(curriculum.exploration())
+        start, end = getattr(curriculum, "epsilon", config.epsilon)
+    else:
+        eps = linear_epsilon(episode, config.epsilon_episodes, *config.epsilon)
+        start, end = config.epsilon
+    if config.epsilon_fraction < 1 and start != end:
+        # The same linear decay, run 1 / fraction times as fast and then held at its end.
+        done = min(1.0, (start - eps) / (start - end) / config.epsilon_fraction)
+        eps = start + (end - start) * done
+    return eps
 
 
 @dataclass
@@ -490,6 +498,9 @@ def train(
     n_actions = int(envs[0].action_space.n)
     agent = DQNAgent(obs_dim, n_actions, config, seed=config.seed)
     replay = ReplayBuffer(obs_dim, config.buffer_size, n_actions=n_actions)
+    writers = None  # one n-step writer per env (n_step > 1); at 1 each step is stored as is
+    if config.n_step > 1:
+        writers = [NStepWriter(config.n_step, config.gamma) for _ in range(config.n_envs)]
     # One generator per purpose, so that e.g. evaluation never shifts the training streams.
     act_rng = np.random.default_rng([config.seed, 1])
     start_rng = np.random.default_rng([config.seed, 2])
@@ -568,7 +579,13 @@ def train(
             for i, env in enumerate(envs):
                 o, reward, terminated, truncated, info = env.step(int(actions[i]))
                 next_obs[i] = o
-                replay.add(obs[i], actions[i], reward, next_obs[i], terminated)
+                if writers is None:
+                    replay.add(obs[i], actions[i], reward, next_obs[i], terminated)
+                else:
+                    ended_now = terminated or truncated
+                    writers[i].push(
+                        replay, obs[i], actions[i], reward, next_obs[i], terminated, ended_now
+                    )
                 ep = running[i]
                 ep.ret += reward
                 ep.steps += 1
