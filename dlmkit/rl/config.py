@@ -445,11 +445,11 @@ TUNED_DEVIATIONS: tuple[tuple[str, Any, str], ...] = (
     (
         "wall_band",
         0.3,
-        "test of final policies (tuned, band 0.05, 200 starts anywhere): success 0.33-0.56 with "
-        "the pallet's footprint < 0.3 m from a wall and 0.45-0.61 at 0.3-0.5 m, against 0.85 "
-        "beyond 0.5 m (NC seed 0 and PP1 seed 2 alike); the paper removes starts near walls "
-        "(eq. 11) without a width; 0.3 m is the robot's diameter, the room it needs to get "
-        "between the wall and the pallet",
+        "test of final policies (earlier tuned: one-step, band 0.05; 200 starts): success "
+        "0.33-0.56 with the pallet's footprint < 0.3 m from a wall and 0.45-0.61 at "
+        "0.3-0.5 m, against 0.85 beyond 0.5 m (NC seed 0 and PP1 seed 2 alike); the paper "
+        "removes starts near walls (eq. 11) without a width; 0.3 m is the robot's diameter, "
+        "the room it needs to get between the wall and the pallet",
     ),
     (
         "n_step",
