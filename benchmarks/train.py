@@ -12,8 +12,8 @@ the median.
 Usage::
 
     python benchmarks/train.py                 # throughput table (about 4 min on 2 cores)
-    python benchmarks/train.py --first-80      # also the wall time to 80 % test success
-                                               # (a 1000-episode tuned NC run, ~8 min)
+    python benchmarks/train.py --first-80 --seed 3   # also the wall time to 80 % test
+                                                     # success (a tuned NC run, ~7 min)
     python benchmarks/train.py --steps 2000 --repeats 1    # quicker, noisier
 
 SB3 is needed only here: ``pip install "stable-baselines3>=2.3"``.
