@@ -10,12 +10,27 @@ import yaml
 from dlmkit import build_dlm, map_from_dict
 from dlmkit.errors import ConfigError, GridTooLargeError
 from dlmkit.export import NPZ_KEYS
-from dlmkit.maps import occupancy_from_ros
+from dlmkit.maps import load_map, occupancy_from_ros
+
+from .conftest import ROOT
 
 
 @pytest.fixture(scope="module")
 def warehouse_dlm(warehouse):
     return build_dlm(warehouse)
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "examples" / "maps").glob("*.yaml")), ids=str)
+def test_example_maps_have_no_path_shorter_than_the_straight_line(path):
+    m = load_map(path)
+    dlm = build_dlm(m)
+    xs, ys = dlm.grid.centers()
+    euclid = np.hypot(xs[None, :] - m.goal[0], ys[:, None] - m.goal[1])
+    assert dlm.valid.sum() > 1000
+    assert np.all(dlm.distance[dlm.valid] >= euclid[dlm.valid] - dlm.resolution)
+    if m.name == "hall":  # below the dividing wall the path goes round its end at x = 4
+        i, j = dlm.grid.cell_of(1.2, 1.5)
+        assert dlm.valid[i, j] and dlm.distance[i, j] > 2 * euclid[i, j]
 
 
 def test_layers_are_difficulties_on_valid_cells_only(warehouse_dlm):
