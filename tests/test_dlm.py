@@ -20,7 +20,9 @@ def warehouse_dlm(warehouse):
     return build_dlm(warehouse)
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "examples" / "maps").glob("*.yaml")), ids=str)
+@pytest.mark.parametrize(
+    "path", sorted((ROOT / "examples" / "maps").glob("*.yaml")), ids=lambda p: p.stem
+)
 def test_example_maps_have_no_path_shorter_than_the_straight_line(path):
     m = load_map(path)
     dlm = build_dlm(m)
