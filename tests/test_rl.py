@@ -395,6 +395,10 @@ def test_agent_learns_to_push_in_the_real_env(tmp_path):
     trained = evaluate(run, **kw)
     random = evaluate(run, random_policy=True, **kw)
     assert trained["success_rate"] >= random["success_rate"] + 0.25, (trained, random)
+    # one test seed, one test set: both policies started from the same poses
+    starts = [[e["object_pose"], e["robot_pose"]] for e in trained["episodes"]]
+    assert starts == [[e["object_pose"], e["robot_pose"]] for e in random["episodes"]]
+    assert sum(e["success"] for e in trained["episodes"]) == trained["successes"]
 
 
 def test_curriculum_sees_every_episode_outcome(tmp_path):
@@ -545,6 +549,8 @@ def test_train_eval_plot_commands(tmp_path, capsys):
     report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert report["total"] == 3 and 0 <= report["ci_low"] <= report["ci_high"] <= 1
     assert sum(b["total"] for b in report["per_clearance"]) == 3
+    assert [len(e["object_pose"]) for e in report["episodes"]] == [3, 3, 3]
+    assert sum(e["success"] for e in report["episodes"]) == report["successes"]
     assert main(["eval", str(out), "--episodes", "2", "--random", "--epsilon", "0.1"]) == 0
     assert json.loads((out / "eps0.1-random-eval.json").read_text())["policy"] == "random"
     assert main(["eval", str(out), "--episodes", "2", "--scripted"]) == 0

@@ -75,8 +75,8 @@ def run_episodes(
     -------
     dict
         successes, total, success_rate, ci_low, ci_high, mean robot_travel and
-        object_travel (m, over all episodes), mean_steps, and per episode the start
-        difficulty and outcome (``episodes``).
+        object_travel (m, over all episodes), mean_steps, and per episode the start poses,
+        their difficulty and clearance, and the outcome (``episodes``).
     """
     rng = np.random.default_rng([seed, 3])
     act_rng = np.random.default_rng([seed, 4])  # apart, so the starts do not depend on it
@@ -98,8 +98,10 @@ def run_episodes(
         clearance = getattr(starts, "clearance", None)
         records.append(
             {
+                "object_pose": list(options["object_pose"]),
+                "robot_pose": list(options["robot_pose"]) if "robot_pose" in options else None,
                 "start_difficulty": starts.difficulty(options),
-                "start_clearance": clearance(options) if clearance else math.nan,
+                "start_clearance": clearance(options) if clearance else None,
                 "success": bool(terminated) and bool(info.get("is_success", False)),
                 "steps": steps,
                 "robot_travel": float(info.get("robot_travel", math.nan)),
@@ -197,10 +199,10 @@ def evaluate(
     Returns
     -------
     dict
-        The numbers of :func:`run_episodes` without the per-episode list, plus the run's
-        curriculum, setting, seed, training episodes and wall time, success per band of the
-        total DLM (``per_band``) and per start clearance (``per_clearance``,
-        :data:`CLEARANCE_BINS`).
+        The numbers of :func:`run_episodes`, plus the run's curriculum, setting, seed,
+        training episodes and wall time, success per band of the total DLM (``per_band``) and
+        per start clearance (``per_clearance``, :data:`CLEARANCE_BINS`); the per-episode list
+        (``episodes``) comes last, for tallies by start pose.
 
     Raises
     ------
@@ -237,7 +239,11 @@ def evaluate(
         )
     per_clearance = []
     for lo, hi in itertools.pairwise(CLEARANCE_BINS):
-        inside = [r["success"] for r in records if lo <= r["start_clearance"] < hi]
+        inside = [
+            r["success"]
+            for r in records
+            if r["start_clearance"] is not None and lo <= r["start_clearance"] < hi
+        ]
         per_clearance.append(
             {
                 "clearance": [lo, hi if math.isfinite(hi) else None],
@@ -262,6 +268,7 @@ def evaluate(
         **res,
         "per_band": per_band,
         "per_clearance": per_clearance,
+        "episodes": records,
     }
     if write:
         name = "eval.json" if tuple(band) == (0.0, 1.0) else f"eval-{band[0]:g}-{band[1]:g}.json"
