@@ -168,6 +168,12 @@ def test_wall_band_is_never_sampled(world):
     assert not dlm.cspace.near_wall[rows, cols].any()
 
 
+def _wall_gap(m, poses):
+    """Shapely distance from the object's footprint at each pose to the map boundary."""
+    wall = Polygon(m.boundary).exterior
+    return np.array([wall.distance(m.object.geometry(*p)) for p in poses])
+
+
 @pytest.mark.parametrize("band", [0.05, 0.3])
 def test_sampled_footprints_keep_the_wall_band_at_their_own_yaw(world, band):
     """A cell outside the band may hold yaws that reach into it; the sampler must not draw
@@ -175,8 +181,7 @@ def test_sampled_footprints_keep_the_wall_band_at_their_own_yaw(world, band):
     m, _ = world
     dlm = build_dlm(m, wall_band=band)
     poses = StartSampler(dlm, m, seed=5).sample(0.0, 1.0, n=1500)
-    wall = Polygon(m.boundary).exterior
-    gap = np.array([wall.distance(Polygon(m.object.vertices_at(*p))) for p in poses])
+    gap = _wall_gap(m, poses)
     assert gap.min() >= band - 1e-6
     # and the band is a margin, not a ban: poses just outside it are drawn
     assert gap.min() < band + 0.1
@@ -187,18 +192,14 @@ def test_checker_wall_margin_matches_shapely_distance():
     m = map_from_dict(POLYGONS)
     checker = CollisionChecker(m, m.object, wall_margin=0.25)
     plain = CollisionChecker(m, m.object)
-    wall = Polygon(m.boundary).exterior
     rng = np.random.default_rng(7)
     poses = np.column_stack(
         [rng.uniform(0, 6, 3000), rng.uniform(0, 4, 3000), rng.uniform(-math.pi, math.pi, 3000)]
     )
-    ref = _shapely_free(m, m.object, poses) & np.array(
-        [wall.distance(Polygon(m.object.vertices_at(*p))) >= 0.25 for p in poses]
-    )
+    gap = _wall_gap(m, poses)
+    ref = _shapely_free(m, m.object, poses) & (gap >= 0.25)
     got = checker.free(poses)
-    near = np.array(
-        [abs(wall.distance(Polygon(m.object.vertices_at(*p))) - 0.25) < 1e-3 for p in poses]
-    )
+    near = np.abs(gap - 0.25) < 1e-3
     assert (got == ref)[~near].all()
     assert got.sum() < plain.free(poses).sum()  # the margin removed poses
 
