@@ -124,21 +124,12 @@ def load_trained(spec: str) -> tuple[dict, object]:
         ) from None
     config, q = load_run(run_dir)  # raises CheckpointError itself
 
-    import dataclasses
-    import inspect
-
-    from ..envs.pusher import PusherEnv
-
-    wanted = set(inspect.signature(PusherEnv).parameters) - {"map", "render_mode", "dlm"}
-    fields = dataclasses.asdict(config) if dataclasses.is_dataclass(config) else dict(config)
-    env_kwargs = {
-        k: (tuple(v) if isinstance(v, list) else v) for k, v in fields.items() if k in wanted
-    }
+    from ..rl.config import env_kwargs
 
     def make_policy(env):
         return greedy_policy(q)
 
-    return env_kwargs, make_policy
+    return env_kwargs(config), make_policy
 
 
 def load_policy(spec: str, env):

@@ -14,7 +14,9 @@ from gymnasium import spaces
 from ..collision import CollisionChecker
 from ..errors import ConfigError, SamplingError
 from ..maps import WAREHOUSE, Map, load_map
+from .observations import OBSERVATIONS, features, frame_bounds
 from .physics import PhysicsConfig, PushScene
+from .rewards import CONTACT_MODES, REWARDS, Reward
 
 __all__ = ["PusherEnv", "ACTIONS", "WAREHOUSE", "warehouse_map", "OBJECT_STARTS", "ROBOT_STARTS"]
 
@@ -30,8 +32,6 @@ ACTIONS: tuple[tuple[str, int, int], ...] = (
 
 OBJECT_STARTS = ("dlm", "free")
 ROBOT_STARTS = ("near", "behind", "uniform")
-CONTACT_MODES = ("replace", "add")
-OBSERVATIONS = ("paper", "pose")
 CONTACT_BODIES = ("both", "robot")
 # Where a robot placement finds no free pose (e.g. "behind" an object whose back is at a wall),
 # the next one is tried.
@@ -331,6 +331,8 @@ class PusherEnv(gym.Env):
         stall_steps: int | None = None,
         stall_distance: float = 0.02,
         observation: str = "paper",
+        reward: str = "euclidean",
+        shaping_discount: float | None = None,
         object_start: str = "dlm",
         robot_start: str = "near",
         robot_distance: Sequence[float] = (0.3, 1.0),
@@ -356,9 +358,15 @@ class PusherEnv(gym.Env):
         if int(max_steps) != max_steps or max_steps < 1:
             raise ConfigError(f"max_steps: must be a positive integer, got {max_steps!r}")
         if observation not in OBSERVATIONS:
-            raise ConfigError(f"observation: {observation!r} is not one of {OBSERVATIONS}")
+            raise ConfigError(
+                f"observation: {observation!r} is not one of {', '.join(OBSERVATIONS)}"
+            )
+        if reward not in REWARDS:
+            raise ConfigError(f"reward: {reward!r} is not one of {', '.join(REWARDS)}")
         if contact_mode not in CONTACT_MODES:
-            raise ConfigError(f"contact_mode: {contact_mode!r} is not one of {CONTACT_MODES}")
+            raise ConfigError(
+                f"contact_mode: {contact_mode!r} is not one of {', '.join(CONTACT_MODES)}"
+            )
         if contact_bodies not in CONTACT_BODIES:
             raise ConfigError(f"contact_bodies: {contact_bodies!r} is not one of {CONTACT_BODIES}")
         if object_start not in OBJECT_STARTS:
@@ -376,11 +384,15 @@ class PusherEnv(gym.Env):
         self.linear_speed = float(linear_speed)
         self.angular_speed = float(angular_speed)
         self.max_steps = int(max_steps)
-        self.success_reward = float(success_reward)
-        self.contact_penalty = float(contact_penalty)
-        self.robot_object_weight = float(robot_object_weight)
-        self.object_goal_weight = float(object_goal_weight)
-        self.contact_mode = contact_mode
+        self.reward = Reward(
+            reward,
+            success_reward=float(success_reward),
+            contact_penalty=float(contact_penalty),
+            robot_object_weight=float(robot_object_weight),
+            object_goal_weight=float(object_goal_weight),
+            contact_mode=contact_mode,
+            discount=None if shaping_discount is None else float(shaping_discount),
+        )
         self.contact_bodies = contact_bodies
         self._object_contacts_count = contact_bodies == "both"
         self.stall_steps = None if stall_steps is None else int(stall_steps)
@@ -401,10 +413,20 @@ class PusherEnv(gym.Env):
         self.action_space = spaces.Discrete(len(ACTIONS))
         x0, y0, x1, y1 = m.bounds
         dmax = math.hypot(x1 - x0, y1 - y0) + 1.0
-        self._frame = 6 if observation == "paper" else 10
-        high = np.array([dmax, 1, 1, dmax, 1, 1, 1, 1, 1, 1][: self._frame], np.float32)
-        low = np.array([0, -1, -1, 0, -1, -1, -1, -1, -1, -1][: self._frame], np.float32)
-        self.observation_space = spaces.Box(np.tile(low, 3), np.tile(high, 3), dtype=np.float32)
+        # the path-length field, where the reward or the observation reads it
+        self.path_field = None
+        if self.reward.uses_path or observation == "geodesic":
+            from ..field import PathField
+
+            self.path_field = PathField.from_dlm(dlm if dlm is not None else _cached_dlm(m))
+        self._frame = OBSERVATIONS[observation]
+        lmax = self.path_field.maximum if self.path_field is not None else dmax
+        low, high = frame_bounds(observation, dmax, lmax)
+        self.observation_space = spaces.Box(
+            np.tile(np.array(low, np.float32), 3),
+            np.tile(np.array(high, np.float32), 3),
+            dtype=np.float32,
+        )
         # the object's yaw enters as (cos, sin) of yaw * 2 pi / its symmetry period
         sym = m.object.symmetry
         self._yaw_factor = 0.0 if sym == 0 else 2 * math.pi / sym
@@ -420,7 +442,7 @@ class PusherEnv(gym.Env):
 
         self._state = [0.0] * (3 * self._frame)
         self._steps = 0
-        self._d_ro = self._d_og = self._d_rg = 0.0
+        self._d_ro = self._d_og = self._d_rg = self._path_og = self._phi = 0.0
         self._robot_travel = self._object_travel = 0.0
         self._last_r = self._last_o = (0.0, 0.0)
         self._stall_anchor = (0.0, 0.0)
@@ -429,31 +451,33 @@ class PusherEnv(gym.Env):
     # ------------------------------------------------------------------ state and observation
 
     def _measure(self) -> tuple[float, float, float, float, float, float]:
-        """Push the current 6-float state onto the stack; return robot (x, y), object (x, y),
-        robot yaw and object yaw."""
+        """Push the current step's features onto the stack and update the distances and the
+        potential; return robot (x, y), object (x, y), robot yaw and object yaw."""
         rb, ob = self.scene.robot, self.scene.object
         rx, ry = rb.position
         ox, oy = ob.position
-        a = rb.angle
-        ca, sa = math.cos(a), math.sin(a)
+        ra, oa = rb.angle, ob.angle
         gx, gy = self._goal
-        dxo, dyo, dxg, dyg = ox - rx, oy - ry, gx - rx, gy - ry
-        d_ro = math.hypot(dxo, dyo)
-        d_rg = math.hypot(dxg, dyg)
-        # cos and sin of (bearing - heading), without atan2; a python list is cheaper than
-        # numpy for 18 floats, and np.array() of it gives check_env its new array per call.
-        new = [d_ro, 1.0, 0.0, d_rg, 1.0, 0.0]
-        if d_ro > 0:
-            new[1], new[2] = (dxo * ca + dyo * sa) / d_ro, (dyo * ca - dxo * sa) / d_ro
-        if d_rg > 0:
-            new[4], new[5] = (dxg * ca + dyg * sa) / d_rg, (dyg * ca - dxg * sa) / d_rg
-        if self._frame == 10:
-            k = self._yaw_factor * ob.angle
-            new += [ca, sa, math.cos(k), math.sin(k)]
+        path = None
+        if self.path_field is not None:
+            path = self.path_field.at(ox, oy)
+            self._path_og = path[0]
+        # a python list is cheaper than numpy for a few floats, and np.array() of it gives
+        # check_env its new array per call
+        new = features(
+            self.observation,
+            (rx, ry, ra),
+            (ox, oy, oa),
+            self._goal,
+            yaw_factor=self._yaw_factor,
+            path=path,
+        )
         self._state = new + self._state[: 2 * self._frame]
-        self._d_ro, self._d_rg = d_ro, d_rg
+        self._d_ro, self._d_rg = new[0], new[3]
         self._d_og = math.hypot(gx - ox, gy - oy)
-        return rx, ry, ox, oy, a, ob.angle
+        d_og = self._path_og if self.reward.uses_path else self._d_og
+        self._phi = self.reward.potential(self._d_ro, d_og)
+        return rx, ry, ox, oy, ra, oa
 
     def _info(
         self,
@@ -468,7 +492,7 @@ class PusherEnv(gym.Env):
         oy: float,
         oa: float,
     ) -> dict:
-        return {
+        info = {
             "is_success": success,
             "collision": collision,
             "touching": touching,
@@ -476,12 +500,16 @@ class PusherEnv(gym.Env):
             "d_robot_object": self._d_ro,
             "d_object_goal": self._d_og,
             "d_robot_goal": self._d_rg,
+            "potential": self._phi,
             "robot_travel": self._robot_travel,
             "object_travel": self._object_travel,
             "steps": self._steps,
             "robot_pose": (rx, ry, math.remainder(ra, math.tau)),
             "object_pose": (ox, oy, math.remainder(oa, math.tau)),
         }
+        if self.path_field is not None:
+            info["path_object_goal"] = self._path_og
+        return info
 
     # ------------------------------------------------------------------ gymnasium API
 
@@ -542,7 +570,7 @@ class PusherEnv(gym.Env):
         v, w = self._commands[action]
         robot_hit, object_hit, touching = self.scene.drive(v, w)
         collision = robot_hit or (object_hit and self._object_contacts_count)
-        d_ro, d_og = self._d_ro, self._d_og
+        phi = self._phi
         rx, ry, ox, oy, ra, oa = self._measure()
         self._steps += 1
         lrx, lry = self._last_r
@@ -552,20 +580,7 @@ class PusherEnv(gym.Env):
         self._last_r, self._last_o = (rx, ry), (ox, oy)
 
         success = self._d_og <= self.d_success
-        if success:
-            reward = self.success_reward
-        else:
-            shaping = self.robot_object_weight * (d_ro - self._d_ro) + self.object_goal_weight * (
-                d_og - self._d_og
-            )
-            if collision:
-                reward = (
-                    -self.contact_penalty
-                    if self.contact_mode == "replace"
-                    else shaping - self.contact_penalty
-                )
-            else:
-                reward = shaping
+        reward = self.reward(phi, self._phi, success=success, collision=collision)
         stalled = False
         if self.stall_steps is not None:
             ax, ay = self._stall_anchor

@@ -27,6 +27,7 @@ __all__ = [
     "add_config_arguments",
     "config_from_args",
     "config_changes",
+    "env_kwargs",
 ]
 
 
@@ -91,8 +92,21 @@ class DQNConfig:
     )
     observation: str = _f(
         "paper",
-        "state per step: paper (6 floats: object and goal as seen from the robot) or pose "
-        "(10: also the robot's heading and the object's yaw on the map)",
+        "state per step: paper (6 floats: object and goal as seen from the robot), pose "
+        "(10: also the robot's heading and the object's yaw on the map) or geodesic (9: also "
+        "the object's path length to the goal and its path direction as seen from the robot)",
+    )
+    reward: str = _f(
+        "euclidean",
+        "shaping of the object term: euclidean (the paper: straight distance to the goal), "
+        "geodesic (path length round the obstacles, from the DLM) or sparse (no shaping: the "
+        "success reward and the contact penalty only)",
+    )
+    shaping: str = _f(
+        "difference",
+        "shaping form: difference (the paper: phi(s') - phi(s)) or potential (gamma * phi(s') "
+        "- phi(s) with the run's gamma, which leaves the optimal policy unchanged; Ng et al. "
+        "1999)",
     )
     robot_side: str = _f(
         "any",
@@ -173,7 +187,9 @@ class DQNConfig:
         choices = {
             "contact_mode": ("replace", "add"),
             "robot_side": ("any", "behind"),
-            "observation": ("paper", "pose"),
+            "observation": ("paper", "pose", "geodesic"),
+            "reward": ("euclidean", "geodesic", "sparse"),
+            "shaping": ("difference", "potential"),
             "target_unit": ("episodes", "updates"),
             "loss": ("mse", "huber"),
             "epsilon_source": ("auto", "curriculum", "run"),
@@ -292,6 +308,25 @@ class DQNConfig:
         if bad:
             raise ConfigError(f"config: unknown field(s) {', '.join(bad)}")
         return dataclasses.replace(self, **{k: _coerce(known[k], v) for k, v in changes.items()})
+
+
+def env_kwargs(config: DQNConfig) -> dict[str, Any]:
+    """The :class:`~dlmkit.envs.PusherEnv` keyword arguments that a run's config sets."""
+    return {
+        "control_period": config.control_period,
+        "d_success": config.d_success,
+        "max_steps": config.max_steps,
+        "success_reward": config.success_reward,
+        "contact_penalty": config.contact_penalty,
+        "contact_mode": config.contact_mode,
+        "robot_object_weight": config.robot_object_weight,
+        "object_goal_weight": config.object_goal_weight,
+        "stall_steps": config.stall_steps,
+        "robot_distance": tuple(config.robot_distance),
+        "observation": config.observation,
+        "reward": config.reward,
+        "shaping_discount": config.gamma if config.shaping == "potential" else None,
+    }
 
 
 def _band_of(name: str) -> tuple[float, float]:

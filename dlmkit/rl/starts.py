@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import DQNConfig
+from .config import DQNConfig, env_kwargs
 
 __all__ = ["PusherTask", "load_task_map", "ROOM"]
 
@@ -70,20 +70,7 @@ class PusherTask:
         """A :class:`~dlmkit.envs.PusherEnv` with the config's env settings."""
         from ..envs import PusherEnv
 
-        return PusherEnv(
-            self.map,
-            control_period=config.control_period,
-            d_success=config.d_success,
-            max_steps=config.max_steps,
-            success_reward=config.success_reward,
-            contact_penalty=config.contact_penalty,
-            contact_mode=config.contact_mode,
-            robot_object_weight=config.robot_object_weight,
-            object_goal_weight=config.object_goal_weight,
-            stall_steps=config.stall_steps,
-            observation=config.observation,
-            dlm=self.dlm,
-        )
+        return PusherEnv(self.map, dlm=self.dlm, **env_kwargs(config))
 
     def draw(
         self, band: tuple[float, float], layer: str, mode: str, rng: np.random.Generator

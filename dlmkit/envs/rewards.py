@@ -1,0 +1,98 @@
+"""Step rewards of the pusher env: the paper's Euclidean shaping, the same shaping along the
+object's shortest path round the obstacles, or none at all.
+
+Every reward is built from a potential Φ(s) = −(w_ro·d_ro + w_og·d_og): d_ro is the robot's
+distance to the object and d_og the object's distance to the goal, straight (``euclidean``) or
+along the path-length field (``geodesic``); ``sparse`` has Φ ≡ 0. A step that is not a success
+earns the shaping F and, on a contact step, the penalty (replacing F or added to it):
+
+* the difference form (the paper, ``discount=None``): F = Φ(s′) − Φ(s), and a success earns
+  ``success_reward`` alone;
+* the potential-based form (``discount=γ``, Ng, Harada & Russell 1999): F = γ·Φ(s′) − Φ(s) with
+  Φ = 0 after a success. Adding it to any reward leaves the optimal policies of the discounted
+  task unchanged when γ is the learner's discount and the penalty is added rather than
+  replacing F (``contact_mode="add"``); truncation keeps Φ(s′), since it is not a terminal
+  state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import ConfigError
+
+__all__ = ["REWARDS", "CONTACT_MODES", "Reward"]
+
+#: Reward names: which distance the object term reads, or no shaping at all.
+REWARDS = ("euclidean", "geodesic", "sparse")
+#: Whether a contact step's penalty replaces the shaping (the paper) or is added to it.
+CONTACT_MODES = ("replace", "add")
+
+
+@dataclass(frozen=True)
+class Reward:
+    """The reward of one step from the potentials before and after it.
+
+    Examples
+    --------
+    >>> r = Reward("euclidean")
+    >>> phi0, phi1 = r.potential(1.0, 3.0), r.potential(0.8, 2.9)
+    >>> round(r(phi0, phi1, success=False, collision=False), 3)
+    0.07
+    >>> Reward("sparse")(phi0, phi1, success=False, collision=True)
+    -0.01
+    """
+
+    kind: str = "euclidean"
+    success_reward: float = 1.0
+    contact_penalty: float = 0.01
+    robot_object_weight: float = 0.1
+    object_goal_weight: float = 0.5
+    contact_mode: str = "replace"
+    discount: float | None = None
+    """γ of the potential-based form; None is the paper's difference form."""
+
+    def __post_init__(self) -> None:
+        if self.kind not in REWARDS:
+            raise ConfigError(f"reward: {self.kind!r} is not one of {', '.join(REWARDS)}")
+        if self.contact_mode not in CONTACT_MODES:
+            raise ConfigError(
+                f"contact_mode: {self.contact_mode!r} is not one of {', '.join(CONTACT_MODES)}"
+            )
+        for name in (
+            "success_reward",
+            "contact_penalty",
+            "robot_object_weight",
+            "object_goal_weight",
+        ):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise ConfigError(f"{name}: must be a finite number, got {v!r}")
+        if self.discount is not None and not 0 < self.discount <= 1:
+            raise ConfigError(f"discount: must be in (0, 1] or None, got {self.discount!r}")
+
+    @property
+    def uses_path(self) -> bool:
+        """Whether the object term reads the path-length field."""
+        return self.kind == "geodesic"
+
+    def potential(self, d_ro: float, d_og: float) -> float:
+        """Φ(s) for the robot-object and object-goal distances (m)."""
+        if self.kind == "sparse":
+            return 0.0
+        return -(self.robot_object_weight * d_ro + self.object_goal_weight * d_og)
+
+    def __call__(self, phi: float, phi_next: float, *, success: bool, collision: bool) -> float:
+        """The reward of a step from Φ(s) to Φ(s′)."""
+        if success:
+            if self.discount is None:
+                return self.success_reward
+            return self.success_reward - phi  # F = γ·0 − Φ(s): the goal's potential is 0
+        gamma = 1.0 if self.discount is None else self.discount
+        shaping = gamma * phi_next - phi
+        if not collision:
+            return shaping
+        if self.contact_mode == "replace":
+            return -self.contact_penalty
+        return shaping - self.contact_penalty
