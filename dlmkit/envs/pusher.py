@@ -442,7 +442,8 @@ class PusherEnv(gym.Env):
 
         self._state = [0.0] * (3 * self._frame)
         self._steps = 0
-        self._d_ro = self._d_og = self._d_rg = self._path_og = self._phi = 0.0
+        self._d_ro = self._d_og = self._d_rg = self._path_og = 0.0
+        self._shaped = (0.0, 0.0)  # (d_ro, d_og) as the reward reads them
         self._robot_travel = self._object_travel = 0.0
         self._last_r = self._last_o = (0.0, 0.0)
         self._stall_anchor = (0.0, 0.0)
@@ -475,8 +476,7 @@ class PusherEnv(gym.Env):
         self._state = new + self._state[: 2 * self._frame]
         self._d_ro, self._d_rg = new[0], new[3]
         self._d_og = math.hypot(gx - ox, gy - oy)
-        d_og = self._path_og if self.reward.uses_path else self._d_og
-        self._phi = self.reward.potential(self._d_ro, d_og)
+        self._shaped = (self._d_ro, self._path_og if self.reward.uses_path else self._d_og)
         return rx, ry, ox, oy, ra, oa
 
     def _info(
@@ -500,7 +500,7 @@ class PusherEnv(gym.Env):
             "d_robot_object": self._d_ro,
             "d_object_goal": self._d_og,
             "d_robot_goal": self._d_rg,
-            "potential": self._phi,
+            "potential": self.reward.potential(*self._shaped),
             "robot_travel": self._robot_travel,
             "object_travel": self._object_travel,
             "steps": self._steps,
@@ -570,7 +570,7 @@ class PusherEnv(gym.Env):
         v, w = self._commands[action]
         robot_hit, object_hit, touching = self.scene.drive(v, w)
         collision = robot_hit or (object_hit and self._object_contacts_count)
-        phi = self._phi
+        before = self._shaped
         rx, ry, ox, oy, ra, oa = self._measure()
         self._steps += 1
         lrx, lry = self._last_r
@@ -580,7 +580,7 @@ class PusherEnv(gym.Env):
         self._last_r, self._last_o = (rx, ry), (ox, oy)
 
         success = self._d_og <= self.d_success
-        reward = self.reward(phi, self._phi, success=success, collision=collision)
+        reward = self.reward(before, self._shaped, success=success, collision=collision)
         stalled = False
         if self.stall_steps is not None:
             ax, ay = self._stall_anchor

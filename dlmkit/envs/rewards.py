@@ -37,10 +37,9 @@ class Reward:
     Examples
     --------
     >>> r = Reward("euclidean")
-    >>> phi0, phi1 = r.potential(1.0, 3.0), r.potential(0.8, 2.9)
-    >>> round(r(phi0, phi1, success=False, collision=False), 3)
+    >>> round(r((1.0, 3.0), (0.8, 2.9), success=False, collision=False), 3)
     0.07
-    >>> Reward("sparse")(phi0, phi1, success=False, collision=True)
+    >>> Reward("sparse")((1.0, 3.0), (0.8, 2.9), success=False, collision=True)
     -0.01
     """
 
@@ -83,14 +82,27 @@ class Reward:
             return 0.0
         return -(self.robot_object_weight * d_ro + self.object_goal_weight * d_og)
 
-    def __call__(self, phi: float, phi_next: float, *, success: bool, collision: bool) -> float:
-        """The reward of a step from Φ(s) to Φ(s′)."""
+    def __call__(
+        self,
+        before: tuple[float, float],
+        after: tuple[float, float],
+        *,
+        success: bool,
+        collision: bool,
+    ) -> float:
+        """The reward of a step that took (d_ro, d_og) from ``before`` to ``after``."""
         if success:
             if self.discount is None:
                 return self.success_reward
-            return self.success_reward - phi  # F = γ·0 − Φ(s): the goal's potential is 0
-        gamma = 1.0 if self.discount is None else self.discount
-        shaping = gamma * phi_next - phi
+            return self.success_reward - self.potential(*before)  # Φ = 0 at the goal
+        if self.kind == "sparse":
+            shaping = 0.0
+        elif self.discount is None:
+            shaping = self.robot_object_weight * (before[0] - after[0]) + (
+                self.object_goal_weight * (before[1] - after[1])
+            )
+        else:
+            shaping = self.discount * self.potential(*after) - self.potential(*before)
         if not collision:
             return shaping
         if self.contact_mode == "replace":
