@@ -57,7 +57,7 @@ def _common(train_every: int) -> dict:
 
 def measure_ours(train_every: int, steps: int, cache: bool = True) -> dict:
     """Steps/s and updates/s of dlmkit's loop (training time only, set-up excluded)."""
-    from dlmkit.rl.config import setting
+    from dlmkit.rl.settings import setting
     from dlmkit.rl.trainer import train
 
     cfg = setting(
@@ -84,7 +84,7 @@ def measure_sb3(train_every: int, steps: int) -> dict:
 
     from dlmkit.curriculum import NoCurriculum
     from dlmkit.envs.curriculum import CurriculumWrapper
-    from dlmkit.rl.config import setting
+    from dlmkit.rl.settings import setting
     from dlmkit.rl.starts import PusherTask
 
     torch.set_num_threads(1)
@@ -160,7 +160,7 @@ def throughput(steps: int, repeats: int) -> list[dict]:
 def first_80(episodes: int, seed: int) -> dict:
     """Wall time until the greedy policy first passes 80 % on 50 test starts anywhere on the
     warehouse (the paper's test), tuned setting, no curriculum, a test every 50 episodes."""
-    from dlmkit.rl.config import setting
+    from dlmkit.rl.settings import setting
     from dlmkit.rl.trainer import train
 
     cfg = setting(

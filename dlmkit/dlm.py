@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from .choices import DLM_LAYERS
 from .cspace import CSpace, build_cspace, obstacle_clearance
 from .errors import ConfigError
 from .grid import Grid
@@ -24,7 +25,7 @@ from .planners import distance_field, planner_names
 __all__ = ["DlmOptions", "DifficultyMap", "build_dlm", "LAYERS"]
 
 #: Layers of a :class:`DifficultyMap` that can be exported as images.
-LAYERS = ("total", "ddlm", "bdlm", "odlm", "wdlm")
+LAYERS = DLM_LAYERS
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .choices import BAND_LAYERS, BAND_MODES, ROBOT_SIDES
 from .collision import CollisionChecker
 from .errors import ConfigError, SamplingError
 from .maps import Footprint, Map
@@ -24,8 +25,8 @@ __all__ = ["StartSampler", "SAMPLER_LAYERS", "SAMPLER_MODES", "outline_distance"
 
 #: Layers a band can refer to: the total DLM, the distance DLM, or the Euclidean distance ratio
 #: (straight-line distance of the cell centre to the goal over its maximum on valid cells).
-SAMPLER_LAYERS = ("total", "ddlm", "euclidean")
-SAMPLER_MODES = ("value", "quantile")
+SAMPLER_LAYERS = BAND_LAYERS
+SAMPLER_MODES = BAND_MODES
 
 # Candidate poses drawn per FCL round, beyond the number still missing: most candidates pass
 # (about 80 % on the warehouse), so a small surplus avoids a second round.
@@ -456,7 +457,7 @@ class StartSampler:
             raise ConfigError(f"distance: expected (min, max) metres, got {distance!r}") from None
         if not (0 <= d_lo < d_hi and math.isfinite(d_hi)):
             raise ConfigError(f"distance: need 0 <= min < max, got {distance!r}; e.g. (0.3, 1.0)")
-        if side not in ("any", "behind"):
+        if side not in ROBOT_SIDES:
             raise ConfigError(f"side: unknown value {side!r}; use 'any' or 'behind'")
         yaw_mode = _check_yaw(yaw, "yaw", ("face", "uniform"))
         rng = self.rng if rng is None else rng

@@ -35,7 +35,7 @@ def test_field_equals_the_dlm_distance_at_cell_centres(hall_dlm, hall_field):
     d = hall_dlm.distance
     xs, ys = hall_dlm.grid.centers()
     rows, cols = np.nonzero(np.isfinite(d))
-    got = np.array([hall_field.length(xs[j], ys[i]) for i, j in zip(rows, cols)])
+    got = np.array([hall_field.length(xs[j], ys[i]) for i, j in zip(rows, cols, strict=True)])
     np.testing.assert_allclose(got, d[rows, cols], rtol=0, atol=1e-9)
     # the wall band is not a valid start but the object can stand there: it has a value
     band = hall_dlm.cspace.near_wall & ~hall_dlm.valid
@@ -56,9 +56,8 @@ def test_field_is_finite_everywhere_and_grows_away_from_reachable_cells(hall_dlm
     assert blocked.any()
     assert filled[blocked].min() >= np.nanmin(d)
     # against a brute-force nearest-reachable-cell search on a few blocked cells
-    xs, ys = hall_dlm.grid.centers()
     ri, ci = np.nonzero(np.isfinite(d))
-    for i, j in list(zip(*np.nonzero(blocked)))[::997]:
+    for i, j in list(zip(*np.nonzero(blocked), strict=True))[::997]:
         gap = np.hypot(ri - i, ci - j)
         k = np.argmin(gap)
         expect = d[ri[k], ci[k]] + gap[k] * hall_dlm.resolution
@@ -238,7 +237,8 @@ def test_unknown_reward_is_refused(hall_dlm):
 
 def test_the_run_config_chooses_reward_observation_and_shaping_form():
     from dlmkit.errors import ConfigError
-    from dlmkit.rl.config import env_kwargs, setting
+    from dlmkit.rl.config import env_kwargs
+    from dlmkit.rl.settings import setting
     from dlmkit.rl.starts import PusherTask
 
     cfg = setting(

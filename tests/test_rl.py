@@ -15,9 +15,10 @@ torch = pytest.importorskip("torch")
 gymnasium = pytest.importorskip("gymnasium")
 
 from dlmkit.curriculum import NoCurriculum  # noqa: E402
-from dlmkit.rl.config import DQNConfig, setting  # noqa: E402
+from dlmkit.rl.config import DQNConfig  # noqa: E402
 from dlmkit.rl.dqn import DQNAgent, NonFiniteLossError, ReplayBuffer  # noqa: E402
 from dlmkit.rl.evaluation import run_episodes, wilson_interval  # noqa: E402
+from dlmkit.rl.settings import setting  # noqa: E402
 from dlmkit.rl.trainer import train  # noqa: E402
 
 REAL_EPISODES = 60  # training episodes of the test on the real env
@@ -156,7 +157,7 @@ def test_config_round_trip_and_settings():
 def test_the_settings_table_in_the_docs_matches_the_code():
     import dataclasses
 
-    from dlmkit.rl.config import TUNED_DEVIATIONS
+    from dlmkit.rl.settings import TUNED_DEVIATIONS
 
     defaults = {f.name: f.default for f in dataclasses.fields(DQNConfig)}
     text = (Path(__file__).parent.parent / "docs" / "train.md").read_text()
@@ -195,7 +196,7 @@ def test_config_rejects_bad_values():
 
 def test_epsilon_fraction_runs_the_decay_faster_then_holds():
     from dlmkit.curriculum import preset
-    from dlmkit.rl.trainer import _epsilon
+    from dlmkit.rl.schedule import epsilon_at
 
     for source, make in (("curriculum", lambda: preset("PP1")), ("run", lambda: None)):
         full = setting("paper", epsilon_source=source, epsilon_episodes=500)
@@ -203,8 +204,8 @@ def test_epsilon_fraction_runs_the_decay_faster_then_holds():
         cur_full, cur_half = make(), make()
         eps_full, eps_half = [], []
         for k in range(500):
-            eps_full.append(_epsilon(full, cur_full, k))
-            eps_half.append(_epsilon(half, cur_half, k))
+            eps_full.append(epsilon_at(full, cur_full, k))
+            eps_half.append(epsilon_at(half, cur_half, k))
             for c in (cur_full, cur_half):
                 if c is not None:
                     c.update(False)
@@ -351,7 +352,7 @@ def test_agent_beats_a_random_policy_on_an_easy_band(tmp_path):
         curriculum=Recorder(60),
     )
     assert result.finished and result.episodes == 60
-    from dlmkit.rl.trainer import load_policy
+    from dlmkit.rl.checkpoint import load_policy
 
     assert len(read_log(tmp_path / "run" / "eval.csv")) == 3
     load_policy(tmp_path / "run", "best")  # the best tested policy is kept

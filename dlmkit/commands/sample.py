@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..choices import BAND_MODES, ROBOT_SIDES
 from ..errors import ConfigError
 from ..io import atomic_path
 from .dlm import add_map_overrides
@@ -49,7 +50,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--mode",
         default="value",
-        choices=("value", "quantile"),
+        choices=BAND_MODES,
         help="band by layer value (paper) or by area quantile",
     )
     p.add_argument(
@@ -60,7 +61,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--robot",
-        choices=("any", "behind"),
+        choices=ROBOT_SIDES,
         help="also draw a robot pose next to each object pose, on any side or behind "
         "the object as seen from the goal",
     )

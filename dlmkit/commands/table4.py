@@ -18,7 +18,7 @@ HELP = "run the paper's Table 4 presets over seeds and tabulate their test succe
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
-    from ..rl.config import SETTINGS, add_config_arguments
+    from ..rl.settings import SETTINGS, add_config_arguments
 
     p = sub.add_parser(
         "table4",
@@ -89,8 +89,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.collect:
         import signal
 
-        from ..rl.config import config_changes, setting
         from ..rl.evaluation import evaluate
+        from ..rl.settings import config_changes, setting
         from ..rl.trainer import train
 
         signal.signal(signal.SIGTERM, _raise_interrupt)

@@ -14,7 +14,7 @@ HELP = "train the DQN pusher agent with a curriculum; resumable"
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
-    from ..rl.config import SETTINGS, add_config_arguments
+    from ..rl.settings import SETTINGS, add_config_arguments
 
     p = sub.add_parser(
         "train",
@@ -45,7 +45,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..rl.config import config_changes, config_from_args
+    from ..rl.settings import config_changes, config_from_args
 
     if bool(args.out) == bool(args.resume):
         raise ConfigError("train: give either --out RUN_DIR (a new run) or --resume RUN_DIR")

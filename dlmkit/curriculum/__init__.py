@@ -22,7 +22,7 @@ Examples
 from .adaptive import AdaptiveCurriculum
 from .base import LAYERS, MODES, Band, Curriculum, linear_epsilon
 from .goodstarts import GoodStartsCurriculum
-from .manual import PARTITIONS, ManualCurriculum, NoCurriculum, partition_bounds
+from .manual import PARTITIONS, FixedBand, ManualCurriculum, NoCurriculum, partition_bounds
 from .presets import LENGTH_CODES, PARTITION_CODES, preset, preset_names
 
 __all__ = [
@@ -33,6 +33,7 @@ __all__ = [
     "AdaptiveCurriculum",
     "ManualCurriculum",
     "NoCurriculum",
+    "FixedBand",
     "GoodStartsCurriculum",
     "PARTITIONS",
     "partition_bounds",

@@ -57,7 +57,7 @@ class AdaptiveCurriculum:
         episodes, and starts again when a stage starts or is repeated.
     max_episodes : int or None
         Stop after this many episodes even if the last stage was not passed (None: no cap, as in
-        the paper).
+        the paper; the presets cap PP1 at 1000 and PP2 at 2000, as the paper reports them).
 
     Examples
     --------
@@ -73,6 +73,8 @@ class AdaptiveCurriculum:
     >>> ade.stage, ade.band()
     (1, (0.5, 1.0))
     """
+
+    restarts_exploration = True
 
     def __init__(
         self,
@@ -111,6 +113,10 @@ class AdaptiveCurriculum:
     @property
     def episode(self) -> int:
         return self._episode
+
+    @property
+    def episodes(self) -> int | None:
+        return self.max_episodes
 
     @property
     def done(self) -> bool:

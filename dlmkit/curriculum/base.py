@@ -11,6 +11,7 @@ import math
 from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
 
+from ..choices import BAND_LAYERS, BAND_MODES
 from ..errors import CheckpointError, ConfigError
 
 __all__ = ["Band", "Curriculum", "LAYERS", "MODES", "linear_epsilon"]
@@ -18,12 +19,12 @@ __all__ = ["Band", "Curriculum", "LAYERS", "MODES", "linear_epsilon"]
 #: A difficulty band (low, high): start cells with ``low <= value < high`` (``high = 1`` closed).
 Band = tuple[float, float]
 
-#: The DLM layers a curriculum may ask the sampler for.
-LAYERS = ("total", "ddlm", "euclidean")
-#: How a band selects cells: by layer value (the paper) or by area quantile.
-MODES = ("value", "quantile")
+#: The layers a curriculum's bands may refer to, and how the sampler reads a band.
+LAYERS, MODES = BAND_LAYERS, BAND_MODES
 
 _STATE_VERSION = 1
+#: Settings that only set the training budget: a curriculum may be resumed with new values.
+BUDGET_KEYS = ("episodes", "max_episodes")
 
 
 @runtime_checkable
@@ -31,7 +32,9 @@ class Curriculum(Protocol):
     """What a training loop (or :class:`dlmkit.envs.curriculum.CurriculumWrapper`) drives.
 
     Call :meth:`band` once before each episode and :meth:`update` once after it; stop when
-    :attr:`done`. :attr:`layer` and :attr:`mode` say how the band is to be read by the sampler.
+    :attr:`done`. :attr:`layer` and :attr:`mode` say how the band is to be read by the sampler;
+    :attr:`episodes` is the training budget and :meth:`exploration` the ε schedule, so that a
+    training loop needs nothing else to run a curriculum.
 
     Attributes
     ----------
@@ -39,10 +42,20 @@ class Curriculum(Protocol):
         The DLM layer the bands refer to, one of :data:`LAYERS`.
     mode : str
         ``"value"`` or ``"quantile"``, see :class:`dlmkit.sampler.StartSampler`.
+    restarts_exploration : bool
+        Whether the ε schedule is part of the curriculum's method (ADE restarts ε with every
+        unit, Algorithm 2 line 25), so a trainer should follow it rather than its own.
     """
 
     layer: str
     mode: str
+    restarts_exploration: bool
+
+    @property
+    def episodes(self) -> int | None:
+        """The training budget: :attr:`done` after this many episodes (None: no budget; the
+        curriculum ends by its own rule)."""
+        ...
 
     def band(self) -> Band:
         """The band (low, high) for the next episode."""
@@ -144,9 +157,11 @@ def unpack_state(state: Mapping[str, Any], kind: str, config: Mapping[str, Any])
             f"curriculum state: version {state.get('version')!r}, this dlmkit "
             f"reads {_STATE_VERSION}"
         )
-    saved = _plain(state.get("config", {}))
-    if saved != _plain(config):
-        diff = sorted(k for k in set(saved) | set(config) if saved.get(k) != _plain(config).get(k))
+    # the budget may change (a run is extended on resume); every other setting must match
+    saved = {k: v for k, v in _plain(state.get("config", {})).items() if k not in BUDGET_KEYS}
+    now = {k: v for k, v in _plain(config).items() if k not in BUDGET_KEYS}
+    if saved != now:
+        diff = sorted(k for k in set(saved) | set(now) if saved.get(k) != now.get(k))
         raise CheckpointError(
             f"curriculum state: settings differ in {', '.join(diff)}; build the "
             f"curriculum with the saved settings {saved}"

@@ -73,6 +73,8 @@ class GoodStartsCurriculum:
     (1, (0.25, 0.5))
     """
 
+    restarts_exploration = False
+
     def __init__(
         self,
         *,
@@ -152,6 +154,10 @@ class GoodStartsCurriculum:
     @property
     def episode(self) -> int:
         return self._episode
+
+    @property
+    def episodes(self) -> int | None:
+        return self.max_episodes
 
     @property
     def done(self) -> bool:

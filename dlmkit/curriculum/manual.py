@@ -24,7 +24,7 @@ from .base import (
     unpack_state,
 )
 
-__all__ = ["PARTITIONS", "partition_bounds", "ManualCurriculum", "NoCurriculum"]
+__all__ = ["PARTITIONS", "partition_bounds", "ManualCurriculum", "NoCurriculum", "FixedBand"]
 
 #: Eq. (12): region boundaries f(n / N_max) for n = 0 … N_max.
 PARTITIONS: dict[str, Callable[[float], float]] = {
@@ -63,6 +63,9 @@ class ManualCurriculum:
     epsilon_period : int or None
         The ε decay restarts every ``epsilon_period`` episodes; None (default) restarts it at
         the start of each stage, as ADE does per unit.
+    episodes : int or None
+        The training budget; None (default) is the schedule's length, ``sum(lengths)``. A
+        longer budget keeps the last band after the schedule ends.
 
     Examples
     --------
@@ -84,6 +87,7 @@ class ManualCurriculum:
         mode: str = "value",
         epsilon: tuple[float, float] = (1.0, 0.1),
         epsilon_period: int | None = None,
+        episodes: int | None = None,
     ):
         if isinstance(lengths, (str, bytes)) or not isinstance(lengths, Sequence) or not lengths:
             raise ConfigError(
@@ -99,13 +103,20 @@ class ManualCurriculum:
         )
         self.bounds = tuple(partition_bounds(self.partition, len(self.lengths)))
         self._starts = (0, *accumulate(self.lengths))  # first episode of each stage, then total
+        self._budget = self._starts[-1] if episodes is None else check_int(episodes, "episodes")
         self._pid = os.getpid()  # lets a wrapper notice a copy in another process
         self._episode = 0
+
+    restarts_exploration = False
 
     @property
     def total(self) -> int:
         """Episodes in the whole schedule."""
         return self._starts[-1]
+
+    @property
+    def episodes(self) -> int:
+        return self._budget
 
     @property
     def stage(self) -> int:
@@ -117,7 +128,7 @@ class ManualCurriculum:
 
     @property
     def done(self) -> bool:
-        return self._episode >= self.total
+        return self._episode >= self._budget
 
     def band(self) -> Band:
         # After the schedule ends the last band is kept, so that envs still running in a vector
@@ -144,6 +155,7 @@ class ManualCurriculum:
             "mode": self.mode,
             "epsilon": list(self.epsilon),
             "epsilon_period": self.epsilon_period,
+            "episodes": self._budget,
         }
 
     def state_dict(self) -> dict[str, Any]:
@@ -196,9 +208,32 @@ class NoCurriculum(ManualCurriculum):
 
     def config(self) -> dict[str, Any]:
         cfg = super().config()
-        cfg["episodes"] = cfg.pop("lengths")[0]
-        del cfg["partition"]
+        del cfg["lengths"], cfg["partition"]
         return cfg
 
     def __repr__(self) -> str:
-        return f"NoCurriculum(episodes={self.total}, episode={self.episode})"
+        return f"{type(self).__name__}(episodes={self.total}, episode={self.episode})"
+
+
+class FixedBand(NoCurriculum):
+    """Every episode in one band of a layer (for easy settings, probes and tests).
+
+    Examples
+    --------
+    >>> c = FixedBand((0.0, 0.2), episodes=2)
+    >>> c.band(), c.done
+    ((0.0, 0.2), False)
+    """
+
+    def __init__(self, band: tuple[float, float], episodes: int = 1000, **options: Any):
+        lo, hi = (float(b) for b in band)
+        if not 0 <= lo < hi <= 1:
+            raise ConfigError(f"band: need 0 <= low < high <= 1, got {band!r}")
+        super().__init__(episodes, **options)
+        self._band = (lo, hi)
+
+    def band(self) -> Band:
+        return self._band
+
+    def config(self) -> dict[str, Any]:
+        return {**super().config(), "band": list(self._band)}

@@ -43,16 +43,28 @@ def preset_names() -> list[str]:
     return ["NC", *manual, "PP1", "PP2", "PP1Q", "PP2Q", "GS"]
 
 
-def preset(name: str, **overrides: Any) -> Curriculum:
-    """The curriculum of a Table 4 row (or dlmkit's ``GS``), built afresh.
+def preset(
+    name: str,
+    *,
+    episodes: int | None = None,
+    epsilon: tuple[float, float] | None = None,
+    **overrides: Any,
+) -> Curriculum:
+    """The curriculum of a Table 4 row (or dlmkit's own), built afresh: the one place where a
+    preset's bands, training budget and ε schedule are set.
 
     Parameters
     ----------
     name : str
         ``NC``, ``UU1`` … ``CCD3``, ``PP1``, ``PP2``, ``PP1Q``, ``PP2Q`` or ``GS``.
+    episodes : int, optional
+        The training budget; default the paper's: 1000 episodes, 2000 for PP2 and PP2Q. A
+        manual schedule shorter than the budget keeps its last band; ADE stops at the budget
+        or when its last stage is passed, whichever comes first.
+    epsilon : (float, float), optional
+        Start and end of every linear ε decay (default 1.0 -> 0.1).
     **overrides
-        Keyword arguments passed on to the curriculum's constructor (e.g. ``seed`` for ``GS``,
-        ``max_episodes`` for ``PP2``).
+        Keyword arguments passed on to the curriculum's constructor (e.g. ``seed`` for ``GS``).
 
     Notes
     -----
@@ -60,8 +72,7 @@ def preset(name: str, **overrides: Any) -> Curriculum:
     manual presets restart ε with every stage. ``PP1Q`` and ``PP2Q`` are PP1 and PP2 with
     regions of equal area (quantiles of the total DLM) instead of equal value: the other
     reading of the paper's "uniformly partitioned by the size of the whole environment".
-    ``GS`` is :class:`GoodStartsCurriculum` with a budget of 1000 episodes, for comparison
-    with Table 4.
+    ``GS`` is :class:`GoodStartsCurriculum`.
 
     Raises
     ------
@@ -71,17 +82,21 @@ def preset(name: str, **overrides: Any) -> Curriculum:
     Examples
     --------
     >>> c = preset("CVI2")
-    >>> c.lengths, [round(b, 4) for b in c.bounds], c.layer
-    ((50, 150, 300, 500), [0.0, 0.0625, 0.25, 0.5625, 1.0], 'euclidean')
-    >>> preset("PP2").p_success
-    0.9
+    >>> c.lengths, [round(b, 4) for b in c.bounds], c.layer, c.episodes
+    ((50, 150, 300, 500), [0.0, 0.0625, 0.25, 0.5625, 1.0], 'euclidean', 1000)
+    >>> preset("PP2").p_success, preset("PP2").episodes, preset("NC", episodes=2000).episodes
+    (0.9, 2000, 2000)
     """
     key = name.strip().upper() if isinstance(name, str) else name
+    common: dict[str, Any] = {} if epsilon is None else {"epsilon": tuple(epsilon)}
     if key == "NC":
-        return NoCurriculum(**{"episodes": _EPISODES, "epsilon_period": _N_UNIT, **overrides})
+        return NoCurriculum(
+            **{"episodes": episodes or _EPISODES, "epsilon_period": _N_UNIT, **common, **overrides}
+        )
     if key in ("PP1", "PP2", "PP1Q", "PP2Q"):
         p = 0.8 if key.startswith("PP1") else 0.9
         mode = "quantile" if key.endswith("Q") else "value"
+        budget = episodes or (_EPISODES if key.startswith("PP1") else 2 * _EPISODES)
         return AdaptiveCurriculum(
             **{
                 "p_success": p,
@@ -89,14 +104,22 @@ def preset(name: str, **overrides: Any) -> Curriculum:
                 "n_c": 30,
                 "regions": 2,
                 "mode": mode,
+                "max_episodes": budget,
+                **common,
                 **overrides,
             }
         )
     if key == "GS":
-        return GoodStartsCurriculum(**{"max_episodes": _EPISODES, **overrides})
+        return GoodStartsCurriculum(
+            **{"max_episodes": episodes or _EPISODES, **common, **overrides}
+        )
     for code, partition in PARTITION_CODES.items():
         if isinstance(key, str) and key.startswith(code) and key[len(code) :] in LENGTH_CODES:
-            return ManualCurriculum(LENGTH_CODES[key[len(code) :]], partition, **overrides)
+            return ManualCurriculum(
+                LENGTH_CODES[key[len(code) :]],
+                partition,
+                **{"episodes": episodes, **common, **overrides},
+            )
     raise ConfigError(
         f"curriculum: unknown preset {name!r}; choose one of {', '.join(preset_names())}"
     )

@@ -15,10 +15,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["OBSERVATIONS", "frame_bounds", "features"]
-
-#: Observation names and their floats per step.
-OBSERVATIONS: dict[str, int] = {"paper": 6, "pose": 10, "geodesic": 9}
+__all__ = ["frame_bounds", "features"]
 
 
 def frame_bounds(kind: str, dmax: float, lmax: float) -> tuple[list[float], list[float]]:

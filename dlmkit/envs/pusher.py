@@ -11,12 +11,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..choices import CONTACT_BODIES, CONTACT_MODES, OBSERVATIONS, REWARDS
 from ..collision import CollisionChecker
 from ..errors import ConfigError, SamplingError
 from ..maps import WAREHOUSE, Map, load_map
-from .observations import OBSERVATIONS, features, frame_bounds
+from .observations import features, frame_bounds
 from .physics import PhysicsConfig, PushScene
-from .rewards import CONTACT_MODES, REWARDS, Reward
+from .rewards import Reward
 
 __all__ = ["PusherEnv", "ACTIONS", "WAREHOUSE", "warehouse_map", "OBJECT_STARTS", "ROBOT_STARTS"]
 
@@ -32,7 +33,6 @@ ACTIONS: tuple[tuple[str, int, int], ...] = (
 
 OBJECT_STARTS = ("dlm", "free")
 ROBOT_STARTS = ("near", "behind", "uniform")
-CONTACT_BODIES = ("both", "robot")
 # Where a robot placement finds no free pose (e.g. "behind" an object whose back is at a wall),
 # the next one is tried.
 _FALLBACKS = {

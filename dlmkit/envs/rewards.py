@@ -20,14 +20,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..choices import CONTACT_MODES, REWARDS
 from ..errors import ConfigError
 
-__all__ = ["REWARDS", "CONTACT_MODES", "Reward"]
-
-#: Reward names: which distance the object term reads, or no shaping at all.
-REWARDS = ("euclidean", "geodesic", "sparse")
-#: Whether a contact step's penalty replaces the shaping (the paper) or is added to it.
-CONTACT_MODES = ("replace", "add")
+__all__ = ["Reward"]
 
 
 @dataclass(frozen=True)

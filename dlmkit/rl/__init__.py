@@ -33,12 +33,12 @@ __all__ = [
 
 _WHERE = {
     "DQNConfig": "config",
-    "SETTINGS": "config",
-    "TUNED_DEVIATIONS": "config",
-    "setting": "config",
+    "SETTINGS": "settings",
+    "TUNED_DEVIATIONS": "settings",
+    "setting": "settings",
     "train": "trainer",
     "TrainResult": "trainer",
-    "load_policy": "trainer",
+    "load_policy": "checkpoint",
     "evaluate": "evaluation",
     "wilson_interval": "evaluation",
     "greedy_policy": "evaluation",

@@ -209,9 +209,9 @@ def evaluate(
     CheckpointError
         If the directory holds no policy.
     """
+    from .checkpoint import load_policy
     from .dqn import set_threads
     from .starts import PusherTask
-    from .trainer import load_policy
 
     run = Path(run)
     config, q = load_policy(run, policy)

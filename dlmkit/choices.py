@@ -1,0 +1,36 @@
+"""The names that several layers of dlmkit accept, each list defined once.
+
+Plain tuples, importable without numpy, so that the CLI and the trainer's config can check a
+choice without loading the map-analysis stack.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DLM_LAYERS",
+    "BAND_LAYERS",
+    "BAND_MODES",
+    "ROBOT_SIDES",
+    "REWARDS",
+    "OBSERVATIONS",
+    "CONTACT_MODES",
+    "CONTACT_BODIES",
+]
+
+#: Layers of a difficulty level map, as stored and exported as images.
+DLM_LAYERS = ("total", "ddlm", "bdlm", "odlm", "wdlm")
+#: Layers that a difficulty band may refer to when starts are drawn: two DLM layers and the
+#: Euclidean distance ratio of the paper's manual curricula.
+BAND_LAYERS = ("total", "ddlm", "euclidean")
+#: How a band selects cells: by layer value (the paper) or by area quantile.
+BAND_MODES = ("value", "quantile")
+#: Where the robot starts next to the object: any side, or behind it as seen from the goal.
+ROBOT_SIDES = ("any", "behind")
+#: Pusher rewards: which distance the object term reads, or no shaping at all.
+REWARDS = ("euclidean", "geodesic", "sparse")
+#: Pusher observations and their floats per step (three steps are stacked).
+OBSERVATIONS = {"paper": 6, "pose": 10, "geodesic": 9}
+#: Whether a contact step's penalty replaces the shaping (the paper) or is added to it.
+CONTACT_MODES = ("replace", "add")
+#: Whose contacts with walls and obstacles count as collisions.
+CONTACT_BODIES = ("both", "robot")

@@ -1,0 +1,220 @@
+"""A run directory on disk: its config, checkpoints with the replay in chunks, and the policy
+files, written atomically so that a kill leaves the last complete state.
+
+``checkpoint.pt`` holds everything but the replay (networks, optimiser, curriculum, counters,
+every RNG); the replay goes to append-only chunk files under ``checkpoints/`` that the
+checkpoint lists. ``policy.pt`` and ``best_policy.pt`` hold a config and one Q-network.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from ..errors import CheckpointError, ConfigError
+from ..io import atomic_path
+from .config import DQNConfig
+from .dqn import ReplayBuffer
+
+__all__ = [
+    "CKPT_VERSION",
+    "RESUME_CHANGES",
+    "Checkpoints",
+    "read_checkpoint",
+    "rng_state",
+    "set_rng_state",
+    "save_policy",
+    "load_policy",
+    "prepare_run_dir",
+]
+
+CKPT_VERSION = 1
+
+
+class Checkpoints:
+    """Atomic checkpoints: ``checkpoint.pt`` (everything but the replay) is replaced in one
+    ``os.replace``; the replay goes to append-only chunk files under ``checkpoints/`` that the
+    checkpoint lists, so each checkpoint writes only the transitions added since the last."""
+
+    def __init__(self, out: Path):
+        self.path = out / "checkpoint.pt"
+        self.dir = out / "checkpoints"
+        self.chunks: list[dict[str, Any]] = []  # {"name", "start", "stop"} in order
+        self.saved = 0  # replay transitions covered by the chunks
+
+    def save(self, state: dict[str, Any], replay: ReplayBuffer) -> None:
+        self.dir.mkdir(exist_ok=True)
+        oldest = replay.added - replay.capacity  # transitions before this are overwritten
+        start = max(self.saved, oldest)
+        if start > self.saved:  # the ring overwrote transitions that no chunk holds
+            self.chunks = []
+        if replay.added > start:
+            name = f"replay-{start:012d}.pt"
+            with atomic_path(self.dir / name) as tmp:
+                torch.save(replay.chunk(start, replay.added), tmp)
+            self.chunks.append({"name": name, "start": start, "stop": replay.added})
+        # Chunks wholly overwritten by the ring are no longer needed.
+        self.chunks = [c for c in self.chunks if c["stop"] > oldest]
+        self.saved = replay.added
+        state = {**state, "replay": {"chunks": list(self.chunks), "added": replay.added}}
+        with atomic_path(self.path) as tmp:
+            torch.save(state, tmp)
+        keep = {c["name"] for c in self.chunks}
+        for stale in os.listdir(self.dir):
+            if stale.startswith("replay-") and stale not in keep:
+                with contextlib.suppress(FileNotFoundError):
+                    (self.dir / stale).unlink()
+
+    def load(self, replay: ReplayBuffer) -> dict[str, Any]:
+        state = read_checkpoint(self.path)
+        for c in state["replay"]["chunks"]:
+            try:
+                chunk = torch.load(self.dir / c["name"], weights_only=True)
+            except (OSError, RuntimeError) as e:
+                raise CheckpointError(
+                    f"{self.dir / c['name']}: replay chunk missing or unreadable ({e})"
+                ) from None
+            if len(chunk["obs"]) != c["stop"] - c["start"]:
+                raise CheckpointError(
+                    f"{self.dir / c['name']}: holds {len(chunk['obs'])} "
+                    f"transitions, the checkpoint expects "
+                    f"{c['stop'] - c['start']}"
+                )
+            replay.load_chunk(chunk)
+        if replay.added != state["replay"]["added"]:
+            raise CheckpointError(
+                f"{self.path}: replay holds {replay.added} transitions, the "
+                f"checkpoint expects {state['replay']['added']}"
+            )
+        self.chunks = list(state["replay"]["chunks"])
+        self.saved = replay.added
+        return state
+
+
+def read_checkpoint(path: Path) -> dict[str, Any]:
+    if not path.exists():
+        raise CheckpointError(
+            f"{path}: no checkpoint to resume from; start the run again without --resume"
+        )
+    try:
+        state = torch.load(path, weights_only=False)
+    except Exception as e:  # a torn or foreign file: say which, not a traceback
+        raise CheckpointError(f"{path}: unreadable checkpoint ({e})") from None
+    if not isinstance(state, dict) or state.get("version") != CKPT_VERSION:
+        got = state.get("version") if isinstance(state, dict) else type(state).__name__
+        raise CheckpointError(
+            f"{path}: checkpoint version {got!r}, this dlmkit reads {CKPT_VERSION}"
+        )
+    return state
+
+
+def rng_state(g: np.random.Generator) -> dict[str, Any]:
+    return g.bit_generator.state
+
+
+def set_rng_state(g: np.random.Generator, s: dict[str, Any]) -> None:
+    g.bit_generator.state = s
+
+
+def save_policy(
+    path: Path, config: DQNConfig, q: torch.nn.Module, obs_dim: int, n_actions: int
+) -> None:
+    """Write a policy file: the run's config and the Q-network's weights."""
+    with atomic_path(path) as tmp:
+        torch.save(
+            {
+                "config": config.to_dict(),
+                "obs_dim": obs_dim,
+                "n_actions": n_actions,
+                "q": q.state_dict(),
+            },
+            tmp,
+        )
+
+
+#: Fields that a resumed run may change: they do not touch what is learnt.
+RESUME_CHANGES = ("episodes", "progress", "tensorboard")
+
+
+def prepare_run_dir(
+    config: DQNConfig | None, out: Path, resume: bool, episodes: int | None, changes: dict[str, Any]
+) -> tuple[DQNConfig, int | None]:
+    """Create or check the run directory; on resume, the saved config (with ``episodes`` and
+    ``changes`` applied) and the episode count of its checkpoint. A new run's config is not
+    written here: a run that fails to start leaves no ``config.json`` behind."""
+    cfg_path = out / "config.json"
+    if resume:
+        if not cfg_path.exists():
+            raise CheckpointError(
+                f"{out}: not a run directory (no config.json); start it without --resume"
+            )
+        saved = DQNConfig.load(cfg_path)
+        changes = dict(changes)
+        if episodes is not None:
+            changes["episodes"] = episodes
+        bad = sorted(k for k in changes if k not in RESUME_CHANGES)
+        if bad:
+            raise ConfigError(
+                f"--resume: cannot change {', '.join(bad)} of a run (only "
+                f"{', '.join(RESUME_CHANGES)}); start a new run instead"
+            )
+        new = saved.replace(**changes)
+        if new != saved:
+            saved = new
+            saved.save(cfg_path)
+        keep = int(read_checkpoint(out / "checkpoint.pt")["stats"]["episode"])
+        return saved, keep
+    if config is None:
+        raise ConfigError("train: a config is needed to start a new run")
+    if cfg_path.exists() or (out / "checkpoint.pt").exists():
+        raise CheckpointError(
+            f"{out}: already holds a run; use --resume to continue it or choose another --out"
+        )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ConfigError(f"--out {out}: cannot create the run directory ({e})") from None
+    return config, None  # config.json is written once the run has started
+
+
+def load_policy(path: str | Path, which: str = "final") -> tuple[DQNConfig, Any]:
+    """The config and Q-network saved in a run directory: ``which="final"`` is ``policy.pt``
+    (for an unfinished run, the last checkpoint); ``"best"`` is ``best_policy.pt``, the policy
+    of the best greedy test during training (runs with ``eval_every``).
+
+    Raises
+    ------
+    CheckpointError
+        If neither file exists or the file is unreadable.
+    """
+    from .dqn import QNetwork
+
+    run = Path(path)
+    if which == "best":
+        file = run / "best_policy.pt"
+        if not file.exists():
+            raise CheckpointError(f"{file}: no best policy; train with --eval-every N to keep one")
+    elif which != "final":
+        raise ConfigError(f"policy: unknown {which!r}; use final or best")
+    else:
+        file = run / "policy.pt" if (run / "policy.pt").exists() else run / "checkpoint.pt"
+    if not file.exists():
+        raise CheckpointError(
+            f"{run}: no policy.pt or checkpoint.pt; is it a run directory "
+            "written by 'dlmkit train'?"
+        )
+    try:
+        state = torch.load(file, weights_only=False)
+    except Exception as e:
+        raise CheckpointError(f"{file}: unreadable ({e})") from None
+    config = DQNConfig.from_dict(state["config"])
+    weights = state["q"] if "q" in state else state["agent"]["q"]
+    q = QNetwork(state["obs_dim"], state["n_actions"], config.hidden)
+    q.load_state_dict(weights)
+    q.eval()
+    return config, q

@@ -1,0 +1,54 @@
+"""What a run's config asks of its curriculum: which one, how many episodes, and the ε of each
+episode."""
+
+from __future__ import annotations
+
+from ..curriculum import Curriculum, FixedBand, linear_epsilon, preset
+from .config import DQNConfig, band_of
+
+__all__ = ["make_curriculum", "episode_budget", "epsilon_at", "DEFAULT_EPISODES"]
+
+#: The budget of a curriculum that has none of its own (a user's, ending by its own rule).
+DEFAULT_EPISODES = 1000
+
+
+def make_curriculum(config: DQNConfig) -> Curriculum:
+    """The curriculum named in the config (a preset or ``band:LOW:HIGH``), with the config's
+    episode budget and ε range."""
+    if config.curriculum.lower().startswith("band:"):
+        return FixedBand(
+            band_of(config.curriculum),
+            episodes=config.episodes or DEFAULT_EPISODES,
+            epsilon=config.epsilon,
+            epsilon_period=config.epsilon_episodes,
+        )
+    return preset(config.curriculum, episodes=config.episodes, epsilon=config.epsilon)
+
+
+def episode_budget(config: DQNConfig, curriculum: Curriculum) -> int:
+    """Episodes the run may take: ``config.episodes``, else the curriculum's own budget."""
+    if config.episodes is not None:
+        return config.episodes
+    return curriculum.episodes or DEFAULT_EPISODES
+
+
+def epsilon_at(config: DQNConfig, curriculum: Curriculum, episode: int) -> float:
+    """ε for an episode starting now (constant within the episode, Algorithm 2 line 25).
+
+    ``config.epsilon_source`` picks the schedule: the curriculum's (``curriculum``), one linear
+    decay over ``epsilon_episodes`` (``run``), or ``auto``: the curriculum's where it is part of
+    its method (ADE), else the run's. With ``epsilon_fraction < 1`` the same decay runs
+    1 / fraction times as fast and then holds its end value.
+    """
+    source = config.epsilon_source
+    if source == "auto":
+        source = "curriculum" if curriculum.restarts_exploration else "run"
+    if source == "curriculum":
+        eps = float(curriculum.exploration())
+    else:
+        eps = linear_epsilon(episode, config.epsilon_episodes, *config.epsilon)
+    start, end = config.epsilon
+    if config.epsilon_fraction < 1 and start != end:
+        done = min(1.0, (start - eps) / (start - end) / config.epsilon_fraction)
+        eps = start + (end - start) * done
+    return eps
