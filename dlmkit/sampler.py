@@ -21,7 +21,13 @@ from .collision import CollisionChecker
 from .errors import ConfigError, SamplingError
 from .maps import Footprint, Map
 
-__all__ = ["StartSampler", "SAMPLER_LAYERS", "SAMPLER_MODES", "outline_distance"]
+__all__ = [
+    "StartSampler",
+    "SAMPLER_LAYERS",
+    "SAMPLER_MODES",
+    "outline_distance",
+    "sample_robot",
+]
 
 #: Layers a band can refer to: the total DLM, the distance DLM, or the Euclidean distance ratio
 #: (straight-line distance of the cell centre to the goal over its maximum on valid cells).
@@ -451,53 +457,16 @@ class StartSampler:
         ndarray of shape (3,)
             (x, y, yaw) of the robot.
         """
-        try:
-            d_lo, d_hi = (float(v) for v in distance)
-        except (TypeError, ValueError):
-            raise ConfigError(f"distance: expected (min, max) metres, got {distance!r}") from None
-        if not (0 <= d_lo < d_hi and math.isfinite(d_hi)):
-            raise ConfigError(f"distance: need 0 <= min < max, got {distance!r}; e.g. (0.3, 1.0)")
-        if side not in ROBOT_SIDES:
-            raise ConfigError(f"side: unknown value {side!r}; use 'any' or 'behind'")
-        yaw_mode = _check_yaw(yaw, "yaw", ("face", "uniform"))
-        rng = self.rng if rng is None else rng
-        ox, oy, oa = (float(v) for v in object_pose)
-        fp, robot = self.map.object, self.map.robot
-        # Points at outline distance d lie between inradius + d and radius + d from the centre.
-        r0, r1 = fp.inradius + d_lo, fp.radius + d_hi
-        if side == "behind":
-            gx, gy = self.map.goal
-            centre = math.atan2(oy - gy, ox - gx)
-            span = (centre - spread, centre + spread)
-        else:
-            span = (-math.pi, math.pi)
-        free_robot = self._checker()[1].is_free
-        tried = 0
-        while tried < attempts:
-            m = min(64, attempts - tried)
-            tried += m
-            phi = rng.uniform(*span, size=m)
-            rho = np.sqrt(rng.uniform(r0 * r0, r1 * r1, size=m))  # uniform over the area
-            px, py = ox + rho * np.cos(phi), oy + rho * np.sin(phi)
-            heading = (
-                rng.uniform(-math.pi, math.pi, size=m)
-                if yaw_mode == "uniform"
-                else np.arctan2(oy - py, ox - px)
-                if yaw_mode == "face"
-                else np.full(m, math.remainder(float(yaw_mode), math.tau))
-            )
-            d = outline_distance(np.column_stack((px, py)), fp, (ox, oy, oa))
-            ok = (d >= max(d_lo, robot.radius)) & (d <= d_hi)
-            for k in np.flatnonzero(ok).tolist():
-                pose = (float(px[k]), float(py[k]), float(heading[k]))
-                if free_robot(*pose) and not CollisionChecker.overlap(
-                    robot, pose, fp, (ox, oy, oa)
-                ):
-                    return np.array(pose)
-        raise SamplingError(
-            f"no collision-free robot pose {side} the object at ({ox:.3g}, {oy:.3g}, "
-            f"{oa:.3g}) within {d_lo:g}-{d_hi:g} m of its outline in {attempts} tries; widen "
-            "distance, use side='any', or choose another object pose"
+        return sample_robot(
+            self.map,
+            object_pose,
+            self._checker()[1],
+            distance=distance,
+            side=side,
+            spread=spread,
+            yaw=yaw,
+            rng=self.rng if rng is None else rng,
+            attempts=attempts,
         )
 
     def sample_pair(
@@ -547,3 +516,68 @@ class StartSampler:
             f"StartSampler(map={self.map.name!r}, layer={self.layer!r}, mode={self.mode!r}, "
             f"yaw={self.yaw!r}, cells={self._flat.size})"
         )
+
+
+def sample_robot(
+    m: Map,
+    object_pose: Sequence[float],
+    robot_checker: CollisionChecker,
+    *,
+    distance: tuple[float, float] = (0.3, 1.0),
+    side: str = "any",
+    spread: float = math.pi / 4,
+    yaw: str | float = "face",
+    rng: np.random.Generator,
+    attempts: int = 2000,
+) -> np.ndarray:
+    """A collision-free robot pose near the object: the one robot placement of dlmkit, used by
+    :meth:`StartSampler.sample_robot`, the trainer and the pusher env's ``reset``.
+
+    ``robot_checker`` is the :class:`~dlmkit.collision.CollisionChecker` of the map's robot;
+    the other parameters are those of :meth:`StartSampler.sample_robot`.
+    """
+    try:
+        d_lo, d_hi = (float(v) for v in distance)
+    except (TypeError, ValueError):
+        raise ConfigError(f"distance: expected (min, max) metres, got {distance!r}") from None
+    if not (0 <= d_lo < d_hi and math.isfinite(d_hi)):
+        raise ConfigError(f"distance: need 0 <= min < max, got {distance!r}; e.g. (0.3, 1.0)")
+    if side not in ROBOT_SIDES:
+        raise ConfigError(f"side: unknown value {side!r}; use 'any' or 'behind'")
+    yaw_mode = _check_yaw(yaw, "yaw", ("face", "uniform"))
+    ox, oy, oa = (float(v) for v in object_pose)
+    fp, robot = m.object, m.robot
+    # Points at outline distance d lie between inradius + d and radius + d from the centre.
+    r0, r1 = fp.inradius + d_lo, fp.radius + d_hi
+    if side == "behind":
+        gx, gy = m.goal
+        centre = math.atan2(oy - gy, ox - gx)
+        span = (centre - spread, centre + spread)
+    else:
+        span = (-math.pi, math.pi)
+    free_robot = robot_checker.is_free
+    tried = 0
+    while tried < attempts:
+        m = min(64, attempts - tried)
+        tried += m
+        phi = rng.uniform(*span, size=m)
+        rho = np.sqrt(rng.uniform(r0 * r0, r1 * r1, size=m))  # uniform over the area
+        px, py = ox + rho * np.cos(phi), oy + rho * np.sin(phi)
+        heading = (
+            rng.uniform(-math.pi, math.pi, size=m)
+            if yaw_mode == "uniform"
+            else np.arctan2(oy - py, ox - px)
+            if yaw_mode == "face"
+            else np.full(m, math.remainder(float(yaw_mode), math.tau))
+        )
+        d = outline_distance(np.column_stack((px, py)), fp, (ox, oy, oa))
+        ok = (d >= max(d_lo, robot.radius)) & (d <= d_hi)
+        for k in np.flatnonzero(ok).tolist():
+            pose = (float(px[k]), float(py[k]), float(heading[k]))
+            if free_robot(*pose) and not CollisionChecker.overlap(robot, pose, fp, (ox, oy, oa)):
+                return np.array(pose)
+    raise SamplingError(
+        f"no collision-free robot pose {side} the object at ({ox:.3g}, {oy:.3g}, "
+        f"{oa:.3g}) within {d_lo:g}-{d_hi:g} m of its outline in {attempts} tries; widen "
+        "distance, use side='any', or choose another object pose"
+    )

@@ -145,11 +145,31 @@ def test_default_start_uses_the_dlm_sampler():
     env = gymnasium.make("dlmkit/Pusher-v0", map=str(WAREHOUSE))
     check_env(env.unwrapped)
     base = env.unwrapped
-    sampler = base._dlm_sampler()
+    sampler = base.starts.sampler
     poses = np.array([env.reset(seed=k)[1]["object_pose"] for k in range(20)])
     dlm = sampler.dlm
     rows, cols = dlm.grid.cells_of(poses[:, :2])
     assert dlm.valid[rows, cols].all()  # every start lies in a valid DLM cell
+
+
+def test_default_reset_places_like_the_trainer():
+    # one placement: the env's own reset and the trainer's starts are the same draws
+    from dlmkit.rl.settings import setting
+    from dlmkit.rl.starts import PusherTask
+
+    for side in ("any", "behind"):
+        cfg = setting("paper", robot_side=side, robot_distance=(0.3, 0.8), wall_band=0.3)
+        task = PusherTask(cfg)
+        env = task.env_factory(cfg, 0)
+        assert env.robot_side == side and env.wall_band == 0.3
+        for k in range(5):
+            _, info = env.reset(seed=k)
+            want = task.draw((0.0, 1.0), "total", "value", np.random.default_rng(k))
+            assert info["object_pose"] == pytest.approx(want["object_pose"])
+            assert info["robot_pose"] == pytest.approx(want["robot_pose"])
+            assert info["robot_start"] == side
+    # a bare env gets the paper's settings' wall band, so its starts match dlmkit eval's
+    assert PusherEnv().wall_band == setting("paper").wall_band
 
 
 def test_same_seed_and_actions_give_identical_trajectories():
@@ -350,31 +370,46 @@ def test_reset_options_are_checked():
         env.reset(options={"object_pose": (2.5, 0.0, 0.0), "robot_pose": (2.9, 0.0, 0.0)})
     with pytest.raises(ConfigError, match="unknown"):
         env.reset(options={"pose": (1, 2, 3)})
-    with pytest.raises(ConfigError, match="robot_start"):
-        PusherEnv(robot_start="anywhere")
+    with pytest.raises(ConfigError, match="robot_side"):
+        PusherEnv(robot_side="anywhere")
+    with pytest.raises(TypeError, match="robot_start"):
+        PusherEnv(robot_start="near")  # the old placement is gone
 
 
-@pytest.mark.parametrize("mode", ["near", "behind", "uniform"])
-def test_robot_start_placements(mode):
-    env = PusherEnv(robot_start=mode, robot_distance=(0.3, 0.8), **FREE)
-    gx, gy = env.map.goal
+def test_actions_outside_the_space_are_refused():
+    env = PusherEnv(**FREE)
+    env.reset(seed=0)
+    for bad in (-1, 6, 1.5, "F", None):
+        with pytest.raises(ConfigError, match="Discrete"):
+            env.step(bad)
+    for good in (5, np.int64(2), np.array(3)):
+        env.step(good)
+
+
+@pytest.mark.parametrize("side", ["any", "behind"])
+def test_robot_placements(side):
+    from dlmkit.collision import CollisionChecker
+    from dlmkit.sampler import outline_distance
+
+    env = PusherEnv(robot_side=side, robot_distance=(0.3, 0.8), **FREE)
+    m = env.map
+    gx, gy = m.goal
     used = []
     for k in range(30):
         _, info = env.reset(seed=k)
         used.append(info["robot_start"])
         rx, ry, ryaw = info["robot_pose"]
-        ox, oy, oyaw = info["object_pose"]
-        outline = env._outline_distance(rx, ry, (ox, oy, oyaw))
-        assert outline > env.map.robot.radius  # never overlapping the object
-        assert env._robot_checker.is_free(rx, ry)
-        if info["robot_start"] == "near":
-            assert 0.3 - 1e-9 <= outline <= 0.8 + 1e-9
-        assert info["robot_start"] in (mode, "near", "uniform")  # or a fallback
+        obj = info["object_pose"]
+        ox, oy, _ = obj
+        assert not CollisionChecker.overlap(m.robot, (rx, ry, ryaw), m.object, obj)
+        assert env.starts.robot_checker.is_free(rx, ry)
+        outline = float(outline_distance(np.array([[rx, ry]]), m.object, obj)[0])
+        assert 0.3 - 1e-9 <= outline <= 0.8 + 1e-9
+        facing = math.atan2(oy - ry, ox - rx)
+        assert abs(math.remainder(ryaw - facing, math.tau)) < 1e-9
         if info["robot_start"] == "behind":
             assert math.hypot(rx - gx, ry - gy) > math.hypot(ox - gx, oy - gy)
-            facing = math.atan2(oy - ry, ox - rx)
-            assert abs(math.remainder(ryaw - facing, math.tau)) < 1e-9
-    assert used.count(mode) >= 25  # fallbacks are rare
+    assert used.count(side) >= 25  # the fallback to any side is rare
 
 
 # ----------------------------------------------------------------------------- rendering, CLI
@@ -479,7 +514,7 @@ def _soak(m, steps: int, seeds=(0, 1, 2, 3), episode: int = 500):
     poses every ``episode`` steps. Returns robot (N, 2) and object (N, 3) poses, env."""
     robots, objects = [], []
     for seed in seeds:
-        env = PusherEnv(m, object_start="free", robot_start="near")
+        env = PusherEnv(m, object_start="free")
         env.reset(seed=seed)
         rng = np.random.default_rng(seed)
         scene, commands = env.scene, env._commands

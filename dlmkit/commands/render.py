@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..choices import ROBOT_SIDES
 from ..errors import CheckpointError, ConfigError
 
 __all__ = ["add_parser", "run", "load_policy", "load_trained"]
@@ -65,10 +66,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help="success radius in metres (default: the env's)",
     )
     p.add_argument(
-        "--robot-start",
-        choices=("near", "behind", "uniform"),
+        "--robot-side",
+        choices=ROBOT_SIDES,
         default=None,
-        help="robot start placement (default: the env's)",
+        help="robot start next to the object: any side or behind it (default: the run's, else any)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no summary on stderr")
     return p
@@ -182,12 +183,12 @@ def run(args) -> int:
     }
     if args.d_success is not None:
         kwargs["d_success"] = args.d_success
-    if args.robot_start is not None:
-        kwargs["robot_start"] = args.robot_start
+    if args.robot_side is not None:
+        kwargs["robot_side"] = args.robot_side
     if args.dlm:
         from ..dlm import build_dlm
 
-        dlm = build_dlm(m)
+        dlm = build_dlm(m, wall_band=kwargs.get("wall_band", 0.05))
         kwargs.update(dlm=dlm, render_background=dlm)
     env = PusherEnv(m, **kwargs)
     policy = trained[1](env) if trained else load_policy(args.policy, env)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import operator
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -11,15 +12,16 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..choices import CONTACT_BODIES, CONTACT_MODES, OBSERVATIONS, REWARDS
-from ..collision import CollisionChecker
-from ..errors import ConfigError, SamplingError
-from ..maps import WAREHOUSE, Map, load_map
+from ..choices import CONTACT_BODIES, CONTACT_MODES, OBSERVATIONS, REWARDS, ROBOT_SIDES
+from ..errors import ConfigError
+from ..maps import WAREHOUSE, Map
+from .cache import cached_dlm, resolve_map, warehouse_map
 from .observations import features, frame_bounds
 from .physics import PhysicsConfig, PushScene
+from .placement import OBJECT_STARTS, StartPlacement, number_pair
 from .rewards import Reward
 
-__all__ = ["PusherEnv", "ACTIONS", "WAREHOUSE", "warehouse_map", "OBJECT_STARTS", "ROBOT_STARTS"]
+__all__ = ["PusherEnv", "ACTIONS", "WAREHOUSE", "warehouse_map", "OBJECT_STARTS"]
 
 #: Action names in index order; (forward sign, turn sign) for each.
 ACTIONS: tuple[tuple[str, int, int], ...] = (
@@ -30,123 +32,6 @@ ACTIONS: tuple[tuple[str, int, int], ...] = (
     ("BL", -1, 1),
     ("BR", -1, -1),
 )
-
-OBJECT_STARTS = ("dlm", "free")
-ROBOT_STARTS = ("near", "behind", "uniform")
-# Where a robot placement finds no free pose (e.g. "behind" an object whose back is at a wall),
-# the next one is tried.
-_FALLBACKS = {
-    "near": ("near", "uniform"),
-    "behind": ("behind", "near", "uniform"),
-    "uniform": ("uniform",),
-}
-
-_MAX_TRIES = 2000  # rejection-sampling attempts before a start pose is declared impossible
-_maps: dict[str, Map] = {}
-_dlms: dict[int, tuple[Map, Any]] = {}
-
-
-def warehouse_map() -> Map:
-    """The paper's warehouse as a :class:`~dlmkit.maps.Map` (built once per process)."""
-    if "<warehouse>" not in _maps:
-        _maps["<warehouse>"] = load_map(WAREHOUSE)
-    return _maps["<warehouse>"]
-
-
-def _resolve_map(m: Map | str | os.PathLike | None) -> Map:
-    if m is None:
-        return warehouse_map()
-    if isinstance(m, Map):
-        return m
-    if isinstance(m, (str, os.PathLike)):
-        path = os.path.abspath(os.fspath(m))
-        try:
-            key = f"{path}@{os.stat(path).st_mtime_ns}"  # an edited file is read afresh
-        except OSError:
-            return load_map(path)  # raises the MapError that names the missing file
-        if key not in _maps:  # one Map per file, so several envs share one DLM
-            _maps[key] = load_map(path)
-        return _maps[key]
-    raise ConfigError(f"map: expected a Map, a path to a map YAML or None, got {type(m).__name__}")
-
-
-def _cached_dlm(m: Map):
-    """The map's DLM with default options, built on first use and shared within the process."""
-    entry = _dlms.get(id(m))
-    if entry is None or entry[0] is not m:
-        from ..dlm import build_dlm  # the DLM is needed only for default start poses
-
-        entry = (m, build_dlm(m))
-        _dlms[id(m)] = entry
-    return entry[1]
-
-
-def _edges(verts: np.ndarray) -> list[tuple[float, float, float, float, float]]:
-    """Polygon edges as (ax, ay, bx - ax, by - ay, 1 / |b - a|^2) for :func:`_outline_distance`."""
-    out = []
-    n = len(verts)
-    for i in range(n):
-        ax, ay = (float(v) for v in verts[i])
-        bx, by = (float(v) for v in verts[(i + 1) % n])
-        ex, ey = bx - ax, by - ay
-        out.append((ax, ay, ex, ey, 1.0 / (ex * ex + ey * ey)))
-    return out
-
-
-def _outline_distance(px: float, py: float, edges: list) -> float:
-    """Signed distance of a point to a polygon's outline, negative inside.
-
-    Plain Python: for the few edges of a footprint it is several times faster than numpy.
-    """
-    best = math.inf
-    inside = False
-    for ax, ay, ex, ey, inv in edges:
-        qx, qy = px - ax, py - ay
-        t = (qx * ex + qy * ey) * inv
-        t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
-        dx, dy = qx - t * ex, qy - t * ey
-        d2 = dx * dx + dy * dy
-        if d2 < best:
-            best = d2
-        if (ay > py) != (ay + ey > py) and qx < ex * qy / ey:  # even-odd crossing rule
-            inside = not inside
-    d = math.sqrt(best)
-    return -d if inside else d
-
-
-def _ray_exit(ux: float, uy: float, edges: list) -> float:
-    """Distance from the footprint's origin along the unit vector (ux, uy) to the last crossing
-    of the outline (the farthest edge hit)."""
-    best = 0.0
-    for ax, ay, ex, ey, _ in edges:
-        den = ux * ey - uy * ex
-        if den == 0.0:
-            continue
-        t = (ax * ey - ay * ex) / den  # distance along the ray
-        s = (ax * uy - ay * ux) / den  # position along the edge
-        if t > best and -1e-12 <= s <= 1.0 + 1e-12:
-            best = t
-    return best
-
-
-def _number_pair(value: Any, name: str, *, positive: bool = False) -> tuple[float, float]:
-    try:
-        lo, hi = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name}: expected two numbers (low, high), got {value!r}") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi) or (positive and lo < 0):
-        raise ConfigError(f"{name}: need finite 0 <= low <= high, got {value!r}")
-    return lo, hi
-
-
-def _pose(value: Any, name: str) -> tuple[float, float, float]:
-    try:
-        x, y, yaw = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"options[{name!r}]: expected (x, y, yaw), got {value!r}") from None
-    if not all(math.isfinite(v) for v in (x, y, yaw)):
-        raise ConfigError(f"options[{name!r}]: must be finite numbers, got {value!r}")
-    return x, y, yaw
 
 
 class PusherEnv(gym.Env):
@@ -206,6 +91,12 @@ class PusherEnv(gym.Env):
     floats do not change when robot and object turn together about the goal, so they cannot
     tell where the walls are; these four can.
 
+    ``observation="geodesic"`` gives ``Box(27,)``: 9 floats per step, the six above and then
+    the object's path length to the goal round the obstacles (m, 0 to the field's maximum) and
+    cos and sin of its shortest-path direction relative to the robot's heading, read from the
+    DLM's distance field (:class:`dlmkit.field.PathField`). Map-independent, like the six: it
+    tells two sides of a wall apart and points the way round it.
+
     ## Rewards
 
     * ``success_reward`` (+1) when the object's centre comes within ``d_success`` of the goal;
@@ -218,6 +109,12 @@ class PusherEnv(gym.Env):
       object_goal_weight * (d_og(t-1) - d_og(t))`` with weights 0.1 and 0.5, positive when the
       robot nears the object and the object nears the goal.
 
+    ``reward`` chooses d_og: the straight distance (``"euclidean"``, the paper), the object's
+    path length round the obstacles (``"geodesic"``), or no shaping at all (``"sparse"``: the
+    success reward and the contact penalty only). ``shaping_discount=γ`` turns the shaping into
+    the potential-based form γ·Φ(s′) − Φ(s), Φ = −(w_ro·d_ro + w_og·d_og), which leaves the
+    optimal policies unchanged (see :mod:`dlmkit.envs.rewards`).
+
     ## Starting State
 
     ``reset(options={"object_pose": (x, y, yaw), "robot_pose": (x, y, yaw)})`` places the bodies
@@ -229,13 +126,15 @@ class PusherEnv(gym.Env):
       the map's difficulty level map with :class:`dlmkit.sampler.StartSampler` (layer ``total``,
       band [0, 1)), a pose uniform inside the cell, yaw uniform, collision-free; ``"free"`` —
       uniform over the collision-free poses of the whole boundary box, no DLM needed.
-    * the robot (``robot_start``): ``"near"`` (default) — its centre at a distance uniform in
-      ``robot_distance`` (0.3 - 1.0 m) from the object's outline, in any direction, heading
-      uniform; ``"behind"`` — on the far side of the object as seen from the goal (within
-      ``behind_spread`` of that direction), facing the object's centre; ``"uniform"`` —
-      anywhere collision-free on the map, heading uniform. Where a placement finds no free pose
-      it falls back to the next (behind -> near -> uniform); the reset info's ``robot_start``
-      says which one placed the robot ("given" for ``options["robot_pose"]``).
+    * the robot (``robot_side``): next to the object, its centre at an outline distance in
+      ``robot_distance`` (0.3 - 1.0 m), facing the object's centre, on any side (``"any"``)
+      or within 45° of the far side as seen from the goal (``"behind"``) —
+      :func:`dlmkit.sampler.sample_robot`, the placement the trainer and ``dlmkit eval`` use,
+      so an agent trained on this env's own starts is tested on the same ones. Without
+      options, object and robot come from ``StartSampler.sample_pair`` exactly as in
+      training; with a given object pose where nothing fits behind, the robot goes to any
+      side. The reset info's ``robot_start`` says which side placed the robot ("given" for
+      ``options["robot_pose"]``).
 
     All draws use ``self.np_random``; the same seed and actions give identical trajectories.
 
@@ -285,19 +184,23 @@ class PusherEnv(gym.Env):
     contact_bodies : {"both", "robot"}, default "both"
         Whose contacts with walls and obstacles are collisions: the paper says only "collides
         with obstacles or walls"; we count the pushed object's too.
-    observation : {"paper", "pose"}, default "paper"
-        The paper's 18 floats, or 30 with the robot's heading and the object's yaw.
+    observation : {"paper", "pose", "geodesic"}, default "paper"
+        The paper's 18 floats, 30 with the robot's heading and the object's yaw, or 27 with
+        the object's path length and path direction.
+    reward : {"euclidean", "geodesic", "sparse"}, default "euclidean"
+    shaping_discount : float or None, default None
+        γ of the potential-based shaping form; None is the paper's difference form.
     stall_steps : int or None, default None
         End the episode (truncation) when the object has moved less than ``stall_distance``
         (default 0.02 m) for this many steps; None never does (the paper).
     object_start : {"dlm", "free"}, default "dlm"
-    robot_start : {"near", "behind", "uniform"}, default "near"
+    robot_side : {"any", "behind"}, default "any"
     robot_distance : (float, float), default (0.3, 1.0)
-    behind_spread : float, default 0.5
-        Half-width in radians of the "behind" direction window.
+    wall_band : float, default 0.05
+        Wall band (m) of the env's own DLM: no object start nearer the boundary (eq. 11).
     dlm : DifficultyMap, optional
-        A prebuilt DLM for ``object_start="dlm"``; built with ``build_dlm(map)`` on first use
-        (and shared within the process) when None.
+        A prebuilt DLM for the starts and the path-length field; when None,
+        ``build_dlm(map, wall_band=wall_band)`` on first use (shared within the process).
     physics : PhysicsConfig, optional
         Substeps (10), friction (floor 0.5, contacts 0.5), collision slop (5 mm), drive caps.
     render_size : int, default 480
@@ -307,7 +210,9 @@ class PusherEnv(gym.Env):
 
     ## Version History
 
-    * v0: First version: pymunk physics in metres, 4-point floor friction, kinematic drive.
+    * v0: First version: pymunk physics in metres, 4-point floor friction, kinematic drive;
+      later within v0: the geodesic and sparse rewards and the geodesic observation, and the
+      robot placed by the sampler (``robot_side`` replaces ``robot_start``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -334,49 +239,16 @@ class PusherEnv(gym.Env):
         reward: str = "euclidean",
         shaping_discount: float | None = None,
         object_start: str = "dlm",
-        robot_start: str = "near",
+        robot_side: str = "any",
         robot_distance: Sequence[float] = (0.3, 1.0),
-        behind_spread: float = 0.5,
+        wall_band: float = 0.05,
         dlm: Any = None,
         physics: PhysicsConfig | None = None,
         render_size: int = 480,
         render_background: Any = None,
     ):
-        self.map = _resolve_map(map)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ConfigError(
-                f"render_mode: {render_mode!r} is not supported; use None or 'rgb_array'"
-            )
-        for name, value in (
-            ("control_period", control_period),
-            ("d_success", d_success),
-            ("linear_speed", linear_speed),
-            ("angular_speed", angular_speed),
-        ):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ConfigError(f"{name}: must be a positive number, got {value!r}")
-        if int(max_steps) != max_steps or max_steps < 1:
-            raise ConfigError(f"max_steps: must be a positive integer, got {max_steps!r}")
-        if observation not in OBSERVATIONS:
-            raise ConfigError(
-                f"observation: {observation!r} is not one of {', '.join(OBSERVATIONS)}"
-            )
-        if reward not in REWARDS:
-            raise ConfigError(f"reward: {reward!r} is not one of {', '.join(REWARDS)}")
-        if contact_mode not in CONTACT_MODES:
-            raise ConfigError(
-                f"contact_mode: {contact_mode!r} is not one of {', '.join(CONTACT_MODES)}"
-            )
-        if contact_bodies not in CONTACT_BODIES:
-            raise ConfigError(f"contact_bodies: {contact_bodies!r} is not one of {CONTACT_BODIES}")
-        if object_start not in OBJECT_STARTS:
-            raise ConfigError(f"object_start: {object_start!r} is not one of {OBJECT_STARTS}")
-        if robot_start not in ROBOT_STARTS:
-            raise ConfigError(f"robot_start: {robot_start!r} is not one of {ROBOT_STARTS}")
-        if stall_steps is not None and (int(stall_steps) != stall_steps or stall_steps < 1):
-            raise ConfigError(
-                f"stall_steps: must be a positive integer or None, got {stall_steps!r}"
-            )
+        self.map = m = resolve_map(map)
+        _check_arguments(locals())
         self.render_mode = render_mode
         self.observation = observation
         self.control_period = float(control_period)
@@ -398,17 +270,22 @@ class PusherEnv(gym.Env):
         self.stall_steps = None if stall_steps is None else int(stall_steps)
         self.stall_distance = float(stall_distance)
         self.object_start = object_start
-        self.robot_start = robot_start
-        self.robot_distance = _number_pair(robot_distance, "robot_distance", positive=True)
-        self.behind_spread = float(behind_spread)
+        self.robot_side = robot_side
+        self.robot_distance = number_pair(robot_distance, "robot_distance", positive=True)
+        self.wall_band = float(wall_band)
         self.physics = physics if physics is not None else PhysicsConfig()
         self._dlm = dlm
-        self._sampler = None  # built on first use: the DLM takes a while and may be unneeded
+        self.starts = StartPlacement(
+            m,
+            lambda: self.dlm,
+            object_start=object_start,
+            robot_side=robot_side,
+            robot_distance=self.robot_distance,
+        )
         self.render_size = int(render_size)
         self.render_background = render_background
         self._renderer = None
 
-        m = self.map
         self.metadata = {**type(self).metadata, "render_fps": max(1, round(1 / control_period))}
         self.action_space = spaces.Discrete(len(ACTIONS))
         x0, y0, x1, y1 = m.bounds
@@ -418,7 +295,7 @@ class PusherEnv(gym.Env):
         if self.reward.uses_path or observation == "geodesic":
             from ..field import PathField
 
-            self.path_field = PathField.from_dlm(dlm if dlm is not None else _cached_dlm(m))
+            self.path_field = PathField.from_dlm(self.dlm)
         self._frame = OBSERVATIONS[observation]
         lmax = self.path_field.maximum if self.path_field is not None else dmax
         low, high = frame_bounds(observation, dmax, lmax)
@@ -436,9 +313,6 @@ class PusherEnv(gym.Env):
         self._goal = (float(m.goal[0]), float(m.goal[1]))
 
         self.scene = PushScene(m, self.physics, self.control_period)
-        self._object_checker = CollisionChecker(m, m.object)
-        self._robot_checker = CollisionChecker(m, m.robot)
-        self._edges = [] if m.object.is_disc else _edges(m.object.vertices)
 
         self._state = [0.0] * (3 * self._frame)
         self._steps = 0
@@ -448,6 +322,14 @@ class PusherEnv(gym.Env):
         self._last_r = self._last_o = (0.0, 0.0)
         self._stall_anchor = (0.0, 0.0)
         self._stall_since = 0
+
+    @property
+    def dlm(self):
+        """The DLM of the env's starts and path-length field: the one it was given, else the
+        map's with default options and ``wall_band`` (built on first use)."""
+        if self._dlm is None:
+            self._dlm = cached_dlm(self.map, self.wall_band)
+        return self._dlm
 
     # ------------------------------------------------------------------ state and observation
 
@@ -524,36 +406,7 @@ class PusherEnv(gym.Env):
                 f"reset options: unknown key(s) {sorted(unknown)}; use "
                 "object_pose, robot_pose or band"
             )
-        robot_pose = (
-            _pose(options["robot_pose"], "robot_pose")
-            if options.get("robot_pose") is not None
-            else None
-        )
-        if options.get("object_pose") is not None:
-            object_pose = _pose(options["object_pose"], "object_pose")
-            if not self._object_checker.is_free(*object_pose):
-                raise ConfigError(
-                    f"options['object_pose']: {object_pose} puts the object in a "
-                    "wall or an obstacle or outside the boundary; pick a free pose"
-                )
-        else:
-            band = options.get("band")
-            object_pose = self._draw_object(band, robot_pose)
-        if robot_pose is not None:
-            if not self._robot_checker.is_free(*robot_pose):
-                raise ConfigError(
-                    f"options['robot_pose']: {robot_pose} puts the robot in a "
-                    "wall or an obstacle or outside the boundary; pick a free pose"
-                )
-            if self._robot_gap(robot_pose[0], robot_pose[1], object_pose) < 0:
-                raise ConfigError(
-                    f"options['robot_pose']: {robot_pose} overlaps the object at "
-                    f"{object_pose}; move the robot away from it"
-                )
-            placement = "given"
-        else:
-            robot_pose, placement = self._draw_robot(object_pose)
-
+        object_pose, robot_pose, placement = self.starts.draw(options, self.np_random)
         self.scene.place(robot_pose, object_pose)
         self._steps = 0
         self._robot_travel = self._object_travel = 0.0
@@ -567,7 +420,13 @@ class PusherEnv(gym.Env):
         return np.array(self._state, np.float32), info
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        v, w = self._commands[action]
+        try:
+            a = operator.index(action)  # ints, numpy integers and 0-d integer arrays
+        except TypeError:
+            a = -1
+        if not 0 <= a < len(ACTIONS):
+            raise ConfigError(f"action: {action!r} is not in Discrete(6); use an integer 0..5")
+        v, w = self._commands[a]
         robot_hit, object_hit, touching = self.scene.drive(v, w)
         collision = robot_hit or (object_hit and self._object_contacts_count)
         before = self._shaped
@@ -615,120 +474,33 @@ class PusherEnv(gym.Env):
     def close(self) -> None:
         self._renderer = None
 
-    # ------------------------------------------------------------------ start poses
 
-    def _robot_gap(self, px: float, py: float, object_pose: Sequence[float]) -> float:
-        """Distance from the robot's disc to the object's footprint (negative if they overlap)."""
-        ox, oy, oyaw = object_pose
-        fp = self.map.object
-        r = self.map.robot.radius
-        if fp.is_disc:
-            return math.hypot(px - ox, py - oy) - fp.radius - r
-        # The point in the object's frame, so that the footprint need not be moved.
-        c, s = math.cos(oyaw), math.sin(oyaw)
-        dx, dy = px - ox, py - oy
-        return _outline_distance(c * dx + s * dy, -s * dx + c * dy, self._edges) - r
-
-    def _outline_distance(self, px: float, py: float, object_pose: Sequence[float]) -> float:
-        return self._robot_gap(px, py, object_pose) + self.map.robot.radius
-
-    def _dlm_sampler(self):
-        if self._sampler is None:
-            from ..sampler import StartSampler  # needs the DLM, which needs the core's planners
-
-            dlm = self._dlm if self._dlm is not None else _cached_dlm(self.map)
-            self._sampler = StartSampler(dlm, self.map)
-        return self._sampler
-
-    def _draw_object(self, band: Any, robot_pose: tuple | None) -> tuple[float, float, float]:
-        for _ in range(_MAX_TRIES):
-            if band is not None or self.object_start == "dlm":
-                low, high = (0.0, 1.0) if band is None else _number_pair(band, "options['band']")
-                pose = tuple(
-                    float(v) for v in self._dlm_sampler().sample(low, high, rng=self.np_random)
-                )
-            else:
-                pose = self._free_object_pose()
-            if robot_pose is None or self._robot_gap(robot_pose[0], robot_pose[1], pose) >= 0:
-                return pose  # type: ignore[return-value]
-        raise SamplingError(
-            "no object start pose clear of the given robot_pose; move the robot "
-            "or pass object_pose too"
+def _check_arguments(a: dict[str, Any]) -> None:
+    """One clear error for each bad constructor argument of :class:`PusherEnv`."""
+    if a["render_mode"] is not None and a["render_mode"] not in PusherEnv.metadata["render_modes"]:
+        raise ConfigError(
+            f"render_mode: {a['render_mode']!r} is not supported; use None or 'rgb_array'"
         )
-
-    def _free_object_pose(self) -> tuple[float, float, float]:
-        x0, y0, x1, y1 = self.map.bounds
-        rng = self.np_random
-        for _ in range(_MAX_TRIES):
-            x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
-            yaw = rng.uniform(-math.pi, math.pi)
-            if self._object_checker.is_free(x, y, yaw):
-                return float(x), float(y), float(yaw)
-        raise SamplingError(
-            f"{self.map.name}: no collision-free object pose found in "
-            f"{_MAX_TRIES} tries; the object may not fit in the map"
-        )
-
-    def _draw_robot(
-        self, object_pose: tuple[float, float, float]
-    ) -> tuple[tuple[float, float, float], str]:
-        """A robot pose for ``object_pose`` and the placement that gave it."""
-        for mode in _FALLBACKS[self.robot_start]:
-            pose = getattr(self, f"_robot_{mode}")(object_pose)
-            if pose is not None:
-                return pose, mode
-        raise SamplingError(
-            f"{self.map.name}: no free robot pose next to the object at "
-            f"{object_pose}; the map may be too tight for the robot"
-        )
-
-    def _robot_ok(self, x: float, y: float, object_pose) -> bool:
-        return self._robot_gap(x, y, object_pose) > 0 and self._robot_checker.is_free(x, y)
-
-    def _robot_near(self, object_pose) -> tuple[float, float, float] | None:
-        lo, hi = self.robot_distance
-        ox, oy, _ = object_pose
-        reach = self.map.object.radius + hi
-        rng = self.np_random
-        for _ in range(_MAX_TRIES // 4):
-            x, y = ox + rng.uniform(-reach, reach), oy + rng.uniform(-reach, reach)
-            if lo <= self._outline_distance(x, y, object_pose) <= hi and self._robot_ok(
-                x, y, object_pose
-            ):
-                return float(x), float(y), float(rng.uniform(-math.pi, math.pi))
-        return None
-
-    def _robot_behind(self, object_pose) -> tuple[float, float, float] | None:
-        lo, hi = self.robot_distance
-        ox, oy, _ = object_pose
-        gx, gy = self._goal
-        away = math.atan2(oy - gy, ox - gx)
-        rng = self.np_random
-        for _ in range(_MAX_TRIES // 20):
-            phi = away + rng.uniform(-self.behind_spread, self.behind_spread)
-            ux, uy = math.cos(phi), math.sin(phi)
-            # Out along the ray to the outline, then the drawn distance beyond it.
-            exit_t = self._ray_exit(ux, uy, object_pose)
-            d = rng.uniform(lo, hi)
-            t = exit_t + d
-            x, y = ox + t * ux, oy + t * uy
-            if self._robot_ok(x, y, object_pose):
-                return float(x), float(y), math.atan2(oy - y, ox - x)
-        return None
-
-    def _ray_exit(self, ux: float, uy: float, object_pose: Sequence[float]) -> float:
-        """Distance from the object's centre along the world direction (ux, uy) to its outline."""
-        fp = self.map.object
-        if fp.is_disc:
-            return fp.radius
-        c, s = math.cos(object_pose[2]), math.sin(object_pose[2])
-        return _ray_exit(c * ux + s * uy, -s * ux + c * uy, self._edges)
-
-    def _robot_uniform(self, object_pose) -> tuple[float, float, float] | None:
-        x0, y0, x1, y1 = self.map.bounds
-        rng = self.np_random
-        for _ in range(_MAX_TRIES):
-            x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
-            if self._robot_ok(x, y, object_pose):
-                return float(x), float(y), float(rng.uniform(-math.pi, math.pi))
-        return None
+    for name in ("control_period", "d_success", "linear_speed", "angular_speed"):
+        v = a[name]
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ConfigError(f"{name}: must be a positive number, got {v!r}")
+    for name in ("max_steps", "stall_steps"):
+        v = a[name]
+        if (v is not None or name == "max_steps") and (
+            isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1
+        ):
+            raise ConfigError(f"{name}: must be a positive integer, got {v!r}")
+    for name, choices in (
+        ("observation", tuple(OBSERVATIONS)),
+        ("reward", REWARDS),
+        ("contact_mode", CONTACT_MODES),
+        ("contact_bodies", CONTACT_BODIES),
+        ("object_start", OBJECT_STARTS),
+        ("robot_side", ROBOT_SIDES),
+    ):
+        if a[name] not in choices:
+            raise ConfigError(f"{name}: {a[name]!r} is not one of {', '.join(choices)}")
+    w = a["wall_band"]
+    if not (isinstance(w, (int, float)) and math.isfinite(w) and w >= 0):
+        raise ConfigError(f"wall_band: must be a number >= 0, got {w!r}")

@@ -258,7 +258,7 @@ def push_policy(env) -> Callable[[np.ndarray], int]:
         d = math.hypot(gx - ox, gy - oy) or 1.0
         ux, uy = (gx - ox) / d, (gy - oy) / d
         pose = (ox, oy, s.object.angle)
-        back = base._ray_exit(-ux, -uy, pose) + base.map.robot.radius + 0.12
+        back = _ray_exit(base.map.object, pose, -ux, -uy) + base.map.robot.radius + 0.12
         along = (rx - ox) * ux + (ry - oy) * uy  # robot's position along the push line
         lateral = -(rx - ox) * uy + (ry - oy) * ux  # and across it (+ is left of it)
         behind = along <= -back + (0.35 if state["pushing"] else 0.2)
@@ -308,3 +308,24 @@ def record_episode(
         if done:
             break
     return frames, {**info, "return": total, "length": n}
+
+
+def _ray_exit(fp, pose, ux: float, uy: float) -> float:
+    """Distance from the object's centre along the world direction (ux, uy) to the last
+    crossing of its outline."""
+    if fp.is_disc:
+        return fp.radius
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    rx, ry = c * ux + s * uy, -s * ux + c * uy  # the direction in the object's frame
+    verts = [(float(x), float(y)) for x, y in fp.vertices]
+    best = 0.0
+    for (ax, ay), (bx, by) in zip(verts, verts[1:] + verts[:1], strict=True):
+        ex, ey = bx - ax, by - ay
+        den = rx * ey - ry * ex
+        if den == 0.0:
+            continue
+        t = (ax * ey - ay * ex) / den  # distance along the ray
+        u = (ax * ry - ay * rx) / den  # position along the edge
+        if t > best and -1e-12 <= u <= 1.0 + 1e-12:
+            best = t
+    return best

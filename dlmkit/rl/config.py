@@ -302,6 +302,8 @@ def env_kwargs(config: DQNConfig) -> dict[str, Any]:
         "object_goal_weight": config.object_goal_weight,
         "stall_steps": config.stall_steps,
         "robot_distance": tuple(config.robot_distance),
+        "robot_side": config.robot_side,
+        "wall_band": config.wall_band,
         "observation": config.observation,
         "reward": config.reward,
         "shaping_discount": config.gamma if config.shaping == "potential" else None,
