@@ -1,14 +1,16 @@
 """dlmkit: difficulty level maps and automatic curricula for learning to push objects.
 
-The core (maps, C-space, planners, DLM, sampler, curricula) needs no RL library; the pusher
-environment and the DQN trainer live in ``dlmkit.envs`` and ``dlmkit.rl`` (extra ``rl``).
+The core (maps, C-space, planners, DLM, path-length field, sampler, curricula) needs no RL
+library; the pusher environment and the DQN trainer live in ``dlmkit.envs`` and ``dlmkit.rl``
+(extra ``rl``). Names are imported on first use, so that ``import dlmkit.curriculum`` or the
+CLI's ``--help`` load no geometry or collision library.
 """
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+import importlib
+from typing import Any
 
-from .dlm import DifficultyMap, DlmOptions, build_dlm
 from .errors import (
     CheckpointError,
     ConfigError,
@@ -18,8 +20,8 @@ from .errors import (
     PlanningError,
     SamplingError,
 )
-from .maps import Footprint, Map, Obstacle, load_map, map_from_dict
-from .sampler import StartSampler
+
+__version__ = "0.1.0"
 
 __all__ = [
     "__version__",
@@ -31,6 +33,7 @@ __all__ = [
     "build_dlm",
     "DifficultyMap",
     "DlmOptions",
+    "PathField",
     "StartSampler",
     "DlmkitError",
     "MapError",
@@ -40,3 +43,26 @@ __all__ = [
     "SamplingError",
     "CheckpointError",
 ]
+
+_WHERE = {
+    "load_map": "maps",
+    "map_from_dict": "maps",
+    "Map": "maps",
+    "Footprint": "maps",
+    "Obstacle": "maps",
+    "build_dlm": "dlm",
+    "DifficultyMap": "dlm",
+    "DlmOptions": "dlm",
+    "PathField": "field",
+    "StartSampler": "sampler",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -16,7 +16,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
-from .maps import Footprint, Map, Obstacle, _ccw
+from .maps import Footprint, Map, Obstacle, ccw
 
 __all__ = ["CollisionChecker"]
 
@@ -30,7 +30,7 @@ def _request() -> fcl.CollisionRequest:
 
 
 def _prism(vertices: np.ndarray) -> fcl.Convex:
-    vertices = _ccw(np.asarray(vertices, float))  # faces must wind outwards
+    vertices = ccw(np.asarray(vertices, float))  # faces must wind outwards
     n = len(vertices)
     verts = np.vstack(
         [np.c_[vertices, np.full(n, -_HALF_HEIGHT)], np.c_[vertices, np.full(n, _HALF_HEIGHT)]]

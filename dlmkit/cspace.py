@@ -25,7 +25,7 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from .grid import Grid
-from .maps import Footprint, Map, Obstacle, _ccw, _is_convex
+from .maps import Footprint, Map, Obstacle, ccw, is_convex
 
 __all__ = [
     "CSpace",
@@ -133,7 +133,7 @@ def _convex_pieces(prims: list[Primitive]) -> list[Primitive]:
     """Replace each simple polygon by its triangles, so that every primitive is convex."""
     out: list[Primitive] = []
     for p in prims:
-        if p[0] == "poly" and not _is_convex(p[1]):
+        if p[0] == "poly" and not is_convex(p[1]):
             tris = shapely.constrained_delaunay_triangles(Polygon(p[1]))
             out.extend(("convex", np.asarray(t.exterior.coords)[:3]) for t in tris.geoms)
         else:
@@ -155,7 +155,7 @@ class _Scan:
         self.diff = np.zeros((h, w + 1), np.int32)
 
     def add(self, prims: list[Primitive], value: int = 1) -> None:
-        polys = [_ccw(p[1]) for p in _convex_pieces(prims) if p[0] != "circle"]
+        polys = [ccw(p[1]) for p in _convex_pieces(prims) if p[0] != "circle"]
         circles = [(*p[1], p[2]) for p in prims if p[0] == "circle"]
         if polys:
             n = max(len(v) for v in polys)

@@ -30,6 +30,8 @@ __all__ = [
     "map_from_dict",
     "rect_vertices",
     "occupancy_from_ros",
+    "ccw",
+    "is_convex",
 ]
 
 #: The paper's warehouse (Table 2, Fig. 5), shipped with the package.
@@ -52,15 +54,22 @@ def rect_vertices(center: Sequence[float], size: Sequence[float], yaw: float = 0
     return local @ np.array([[c, s], [-s, c]]) + np.asarray(center, float)
 
 
-def _ccw(vertices: np.ndarray) -> np.ndarray:
-    """The polygon's vertices in counter-clockwise order (twice its signed area, no rolls: this
-    runs for every primitive the C-space rasterises)."""
+def ccw(vertices: np.ndarray) -> np.ndarray:
+    """The polygon's vertices, ndarray of shape (N, 2), in counter-clockwise order (by twice
+    its signed area, no rolls: this runs for every primitive the C-space rasterises).
+
+    Examples
+    --------
+    >>> ccw(np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])).tolist()
+    [[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]
+    """
     x, y = vertices[:, 0], vertices[:, 1]
     area2 = np.dot(x[:-1], y[1:]) - np.dot(x[1:], y[:-1]) + x[-1] * y[0] - x[0] * y[-1]
     return vertices if area2 > 0 else vertices[::-1].copy()
 
 
-def _is_convex(vertices: np.ndarray) -> bool:
+def is_convex(vertices: np.ndarray) -> bool:
+    """Whether a counter-clockwise polygon, ndarray of shape (N, 2), is convex."""
     d = np.roll(vertices, -1, axis=0) - vertices
     cross = d[:, 0] * np.roll(d[:, 1], -1) - d[:, 1] * np.roll(d[:, 0], -1)
     return bool(np.all(cross >= -1e-12))
@@ -69,7 +78,7 @@ def _is_convex(vertices: np.ndarray) -> bool:
 def _triangles(vertices: np.ndarray) -> tuple[np.ndarray, ...]:
     """Split a simple polygon into triangles (constrained Delaunay), each counter-clockwise."""
     tris = shapely.constrained_delaunay_triangles(Polygon(vertices))
-    return tuple(_ccw(np.asarray(t.exterior.coords)[:3]) for t in tris.geoms)
+    return tuple(ccw(np.asarray(t.exterior.coords)[:3]) for t in tris.geoms)
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,7 +104,7 @@ class Footprint:
 
     @staticmethod
     def polygon(vertices: Sequence[Sequence[float]]) -> Footprint:
-        v = _ccw(np.asarray(vertices, float))
+        v = ccw(np.asarray(vertices, float))
         return Footprint("polygon", float(np.max(np.hypot(v[:, 0], v[:, 1]))), v)
 
     @staticmethod
@@ -108,7 +117,7 @@ class Footprint:
 
     @cached_property
     def convex(self) -> bool:
-        return self.is_disc or _is_convex(self.vertices)
+        return self.is_disc or is_convex(self.vertices)
 
     @cached_property
     def parts(self) -> tuple[np.ndarray, ...]:
@@ -154,7 +163,7 @@ class Obstacle:
 
     @staticmethod
     def polygon(vertices: Sequence[Sequence[float]]) -> Obstacle:
-        return Obstacle("polygon", _ccw(np.asarray(vertices, float)))
+        return Obstacle("polygon", ccw(np.asarray(vertices, float)))
 
     @staticmethod
     def circle(center: Sequence[float], radius: float) -> Obstacle:
@@ -166,7 +175,7 @@ class Obstacle:
 
     @cached_property
     def convex(self) -> bool:
-        return self.is_circle or _is_convex(self.vertices)
+        return self.is_circle or is_convex(self.vertices)
 
     @cached_property
     def parts(self) -> tuple[np.ndarray, ...]:
@@ -289,7 +298,7 @@ class _Reader:
                 f"not a simple polygon ({reason}); list the corners in order "
                 "so that no two edges cross",
             )
-        return _ccw(v)
+        return ccw(v)
 
     def rect(self, value: Any, where: str, *, centred: bool = False) -> np.ndarray:
         if isinstance(value, (list, tuple)):  # [xmin, ymin, xmax, ymax]

@@ -274,8 +274,11 @@ def test_replay_grows_contiguously_and_wraps():
     other = ReplayBuffer(3, capacity=10, initial=2)
     other.load_chunk(buf.chunk(3, 13))
     assert np.array_equal(other.obs, buf.obs) and other.added == 13
-    obs, action, reward, next_obs, done = buf.sample(64, torch.Generator().manual_seed(0))
+    idx, (obs, action, reward, next_obs, done) = buf.sample(64, torch.Generator().manual_seed(0))
     assert obs.shape == (64, 3) and torch.equal(next_obs[:, 0], obs[:, 0] + 1)
+    assert torch.equal(buf.gather(idx).reward, reward)
+    # each slot knows which transition it holds: the three oldest slots hold 10, 11, 12
+    assert buf.index_of(torch.arange(10)).tolist() == [10, 11, 12, 3, 4, 5, 6, 7, 8, 9]
 
 
 def test_wilson_interval():
@@ -310,27 +313,36 @@ def test_target_cache_gives_the_same_updates():
 
     set_threads(1)
     rng = np.random.default_rng(1)
-    bufs = [ReplayBuffer(4, capacity=256, n_actions=6) for _ in range(2)]
-    for _ in range(200):
-        t = (
+    bufs = [ReplayBuffer(4, capacity=128, initial=16) for _ in range(2)]
+
+    def transition():
+        return (
             rng.normal(size=4).astype(np.float32),
             int(rng.integers(6)),
             float(rng.normal()),
             rng.normal(size=4).astype(np.float32),
             bool(rng.random() < 0.2),
         )
+
+    for _ in range(100):
+        t = transition()
         for b in bufs:
             b.add(*t)
     agents = [
         DQNAgent(4, 6, small_config(batch_size=32, target_cache=c), seed=0) for c in (True, False)
     ]
-    for k in range(60):
+    for k in range(80):
         out = [a.update(b) for a, b in zip(agents, bufs, strict=True)]
         assert out[0] == pytest.approx(out[1], rel=1e-4, abs=1e-6)
         if k % 20 == 19:
             for a in agents:
                 a.sync_target()
-    assert agents[0].use_cache and (bufs[0].version >= 0).any()
+        # new transitions grow the replay and then overwrite cached slots of the ring
+        t = transition()
+        for b in bufs:
+            b.add(*t)
+    assert bufs[0].added > bufs[0].capacity
+    assert agents[0].use_cache and agents[0]._cache.filled > 0
 
 
 def test_nan_loss_stops_the_run_with_a_clear_error(tmp_path):

@@ -66,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes: must be >= 1, got {args.episodes}")
+    if not 0 <= args.epsilon <= 1:
+        raise ConfigError(f"--epsilon: a share of random actions in [0, 1], got {args.epsilon:g}")
     if args.random and args.scripted:
         raise ConfigError("--random and --scripted: choose one baseline")
     for path in args.runs:

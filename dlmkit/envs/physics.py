@@ -31,7 +31,7 @@ import pymunk
 import shapely
 from shapely.geometry import Polygon, box
 
-from ..maps import Footprint, Map, _ccw
+from ..maps import Footprint, Map, ccw
 
 __all__ = [
     "PhysicsConfig",
@@ -196,7 +196,7 @@ def convex_pieces(parts: Sequence[np.ndarray]) -> list[np.ndarray]:
                 del polys[j]
                 merged = True
                 break
-    return [_ccw(np.asarray(p.exterior.coords)[:-1]) for p in polys]
+    return [ccw(np.asarray(p.exterior.coords)[:-1]) for p in polys]
 
 
 def _pieces_of(geom) -> list[np.ndarray]:
@@ -207,7 +207,7 @@ def _pieces_of(geom) -> list[np.ndarray]:
             continue
         g = g.simplify(1e-9)
         if g.convex_hull.area - g.area <= 1e-9 * g.area and not g.interiors:
-            out.append(_ccw(np.asarray(g.exterior.coords)[:-1]))
+            out.append(ccw(np.asarray(g.exterior.coords)[:-1]))
         else:
             tris = shapely.constrained_delaunay_triangles(g)
             out += convex_pieces([np.asarray(t.exterior.coords)[:3] for t in tris.geoms])

@@ -288,22 +288,8 @@ class PusherEnv(gym.Env):
 
         self.metadata = {**type(self).metadata, "render_fps": max(1, round(1 / control_period))}
         self.action_space = spaces.Discrete(len(ACTIONS))
-        x0, y0, x1, y1 = m.bounds
-        dmax = math.hypot(x1 - x0, y1 - y0) + 1.0
-        # the path-length field, where the reward or the observation reads it
-        self.path_field = None
-        if self.reward.uses_path or observation == "geodesic":
-            from ..field import PathField
-
-            self.path_field = PathField.from_dlm(self.dlm)
-        self._frame = OBSERVATIONS[observation]
-        lmax = self.path_field.maximum if self.path_field is not None else dmax
-        low, high = frame_bounds(observation, dmax, lmax)
-        self.observation_space = spaces.Box(
-            np.tile(np.array(low, np.float32), 3),
-            np.tile(np.array(high, np.float32), 3),
-            dtype=np.float32,
-        )
+        self.path_field = self._path_field()
+        self.observation_space = self._observation_space()
         # the object's yaw enters as (cos, sin) of yaw * 2 pi / its symmetry period
         sym = m.object.symmetry
         self._yaw_factor = 0.0 if sym == 0 else 2 * math.pi / sym
@@ -322,6 +308,26 @@ class PusherEnv(gym.Env):
         self._last_r = self._last_o = (0.0, 0.0)
         self._stall_anchor = (0.0, 0.0)
         self._stall_since = 0
+
+    def _path_field(self):
+        """The path-length field, where the reward or the observation reads it."""
+        if not (self.reward.uses_path or self.observation == "geodesic"):
+            return None
+        from ..field import PathField
+
+        return PathField.from_dlm(self.dlm)
+
+    def _observation_space(self) -> spaces.Box:
+        x0, y0, x1, y1 = self.map.bounds
+        dmax = math.hypot(x1 - x0, y1 - y0) + 1.0
+        lmax = self.path_field.maximum if self.path_field is not None else dmax
+        self._frame = OBSERVATIONS[self.observation]
+        low, high = frame_bounds(self.observation, dmax, lmax)
+        return spaces.Box(
+            np.tile(np.array(low, np.float32), 3),
+            np.tile(np.array(high, np.float32), 3),
+            dtype=np.float32,
+        )
 
     @property
     def dlm(self):

@@ -21,7 +21,7 @@ from typing import Any
 from ..choices import CONTACT_MODES, OBSERVATIONS, REWARDS, ROBOT_SIDES
 from ..errors import ConfigError
 
-__all__ = ["DQNConfig", "env_kwargs", "band_of"]
+__all__ = ["DQNConfig", "env_kwargs", "band_of", "field_type"]
 
 
 def _f(
@@ -330,7 +330,7 @@ def band_of(name: str) -> tuple[float, float]:
     return band
 
 
-def _type_of(f: dataclasses.Field) -> tuple[Any, bool]:
+def field_type(f: dataclasses.Field) -> tuple[Any, bool]:
     """(base type, optional) of a field from its annotation string."""
     hints = typing.get_type_hints(DQNConfig)
     t = hints[f.name]
@@ -344,7 +344,7 @@ def _type_of(f: dataclasses.Field) -> tuple[Any, bool]:
 
 def _coerce(f: dataclasses.Field, value: Any) -> Any:
     """A value (from JSON or the command line) converted to the field's type."""
-    t, optional = _type_of(f)
+    t, optional = field_type(f)
     if value is None or (optional and isinstance(value, str) and value.lower() == "none"):
         if not optional:
             raise ConfigError(f"config.{f.name}: may not be None")
@@ -380,7 +380,7 @@ def _check(f: dataclasses.Field, value: Any) -> None:
     """Raise :class:`ConfigError` unless ``value`` is of the field's type and within its
     declared choices or range."""
     meta, name = f.metadata, f"config.{f.name}"
-    t, optional = _type_of(f)
+    t, optional = field_type(f)
     if value is None:
         if not optional:
             raise ConfigError(f"{name}: may not be None")

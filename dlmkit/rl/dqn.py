@@ -12,7 +12,7 @@ from __future__ import annotations
 import collections
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -73,6 +73,16 @@ class QNetwork(nn.Module):
         return self.net(obs)
 
 
+class Batch(NamedTuple):
+    """Transitions as tensors, one row each."""
+
+    obs: torch.Tensor
+    action: torch.Tensor
+    reward: torch.Tensor
+    next_obs: torch.Tensor
+    done: torch.Tensor
+
+
 class ReplayBuffer:
     """Transitions (obs, action, reward, next_obs, terminated) in contiguous numpy arrays.
 
@@ -97,9 +107,8 @@ class ReplayBuffer:
     (5, 8)
     """
 
-    def __init__(self, obs_dim: int, capacity: int, initial: int = 4096, n_actions: int = 0):
+    def __init__(self, obs_dim: int, capacity: int, initial: int = 4096):
         self.obs_dim = int(obs_dim)
-        self.n_actions = int(n_actions)  # > 0 keeps a cache of target Q-values per transition
         self.capacity = int(capacity)
         self.added = 0  # transitions ever added (monotonic); the ring position is added % cap
         self._alloc(min(max(int(initial), 1), self.capacity))
@@ -112,16 +121,12 @@ class ReplayBuffer:
         reward = np.zeros(n, np.float32)
         done = np.zeros(n, np.float32)
         steps = np.ones(n, np.float32)  # rewards summed in the transition (n-step returns)
-        # Target Q-values of next_obs and the target-network version they were computed with
-        # (-1: not yet); see DQNAgent.update.
-        target_q = np.zeros((n, self.n_actions), np.float32)
-        version = np.full(n, -1, np.int64)
+        index = np.full(n, -1, np.int64)  # monotonic index of the transition in each slot
         if old is not None:
             k = min(len(self), len(old))
             obs[:k], next_obs[:k] = self.obs[:k], self.next_obs[:k]
             action[:k], reward[:k], done[:k] = self.action[:k], self.reward[:k], self.done[:k]
-            steps[:k] = self.steps[:k]
-            target_q[:k], version[:k] = self.target_q[:k], self.version[:k]
+            steps[:k], index[:k] = self.steps[:k], self.index[:k]
         self.obs, self.next_obs, self.action, self.reward, self.done = (
             obs,
             next_obs,
@@ -129,11 +134,10 @@ class ReplayBuffer:
             reward,
             done,
         )
-        self.target_q, self.version, self.steps = target_q, version, steps
+        self.steps, self.index = steps, index
         # Views share memory with the arrays: writes through numpy are seen by torch.
-        self._t = tuple(torch.from_numpy(a) for a in (obs, action, reward, next_obs, done))
-        self.t_target_q, self.t_version = torch.from_numpy(target_q), torch.from_numpy(version)
-        self.t_steps = torch.from_numpy(steps)
+        self._views = Batch(*(torch.from_numpy(a) for a in (obs, action, reward, next_obs, done)))
+        self._t_steps, self._t_index = torch.from_numpy(steps), torch.from_numpy(index)
 
     @property
     def allocated(self) -> int:
@@ -162,16 +166,26 @@ class ReplayBuffer:
         self.reward[i] = reward
         self.done[i] = terminated
         self.steps[i] = steps
-        self.version[i] = -1
+        self.index[i] = self.added
         self.added += 1
 
-    def sample(self, batch_size: int, generator: torch.Generator) -> tuple[torch.Tensor, ...]:
-        """(obs, action, reward, next_obs, terminated) of ``batch_size`` uniform draws."""
-        return tuple(t[idx] for idx in [self.sample_index(batch_size, generator)] for t in self._t)
+    def sample(self, batch_size: int, generator: torch.Generator) -> tuple[torch.Tensor, Batch]:
+        """The slots of ``batch_size`` uniform draws and their transitions."""
+        idx = torch.randint(len(self), (batch_size,), generator=generator)
+        return idx, self.gather(idx)
 
-    def sample_index(self, batch_size: int, generator: torch.Generator) -> torch.Tensor:
-        """Positions of ``batch_size`` uniform draws."""
-        return torch.randint(len(self), (batch_size,), generator=generator)
+    def gather(self, idx: torch.Tensor) -> Batch:
+        """The transitions in slots ``idx``."""
+        return Batch(*(t[idx] for t in self._views))
+
+    def steps_of(self, idx: torch.Tensor) -> torch.Tensor:
+        """Rewards summed in the transitions in slots ``idx`` (n-step returns)."""
+        return self._t_steps[idx]
+
+    def index_of(self, idx: torch.Tensor) -> torch.Tensor:
+        """Monotonic indices of the transitions in slots ``idx``: a slot whose index changed
+        holds a new transition."""
+        return self._t_index[idx]
 
     # -- checkpoints: chunks of transitions by their monotonic index ------------------------------
 
@@ -219,7 +233,7 @@ class ReplayBuffer:
         self.reward[pos] = data["reward"].numpy()
         self.done[pos] = data["done"].numpy()
         self.steps[pos] = data["steps"].numpy() if "steps" in data else 1.0
-        self.version[pos] = -1
+        self.index[pos] = np.arange(start, start + n)
         self.added += n
 
 
@@ -301,6 +315,7 @@ class DQNAgent:
         # changes the target every update, so the cache is off then.
         self.use_cache = bool(config.target_cache) and config.tau >= 1.0
         self.target_version = 0
+        self._cache = _TargetCache(self.n_actions)
         self._gamma = float(config.gamma)
         self._gamma_t = torch.tensor(self._gamma, dtype=torch.float32)
         self._multi_step = config.n_step > 1
@@ -336,16 +351,12 @@ class DQNAgent:
         NonFiniteLossError
             If the loss is NaN or infinite; the weights are left as they were before the step.
         """
-        idx = replay.sample_index(self.config.batch_size, self.generator)
-        obs, action, reward, next_obs, done = (t[idx] for t in replay._t)
+        idx, (obs, action, reward, next_obs, done) = replay.sample(
+            self.config.batch_size, self.generator
+        )
         with torch.no_grad():
-            if self.use_cache and replay.n_actions == self.n_actions:
-                stale = (replay.t_version[idx] != self.target_version).nonzero().squeeze(1)
-                if len(stale):
-                    rows = idx[stale]
-                    replay.t_target_q[rows] = self.target(next_obs[stale])
-                    replay.t_version[rows] = self.target_version
-                next_q = replay.t_target_q[idx]
+            if self.use_cache:
+                next_q = self._cache.values(idx, replay, next_obs, self.target, self.target_version)
             else:
                 next_q = self.target(next_obs)
             if self.config.double_dqn:
@@ -354,7 +365,7 @@ class DQNAgent:
             else:
                 next_v = next_q.max(1).values
             if self._multi_step:
-                y = reward + self._gamma_t.pow(replay.t_steps[idx]) * (1.0 - done) * next_v
+                y = reward + self._gamma_t.pow(replay.steps_of(idx)) * (1.0 - done) * next_v
             else:
                 y = reward + self._gamma * (1.0 - done) * next_v
         q_sa = self.q(obs).gather(1, action.unsqueeze(1)).squeeze(1)
@@ -412,3 +423,49 @@ class DQNAgent:
         self.generator.set_state(state["generator"])
         self.updates = int(state["updates"])
         self.target_version = int(state["target_version"])
+
+
+class _TargetCache:
+    """max-able Q_target(s') of each replay slot, kept between hard target copies.
+
+    A value is fresh while it was computed with the current target network (its version) for
+    the transition the slot still holds (its monotonic index); stale ones are recomputed when
+    sampled. Same numbers as computing them every update.
+    """
+
+    def __init__(self, n_actions: int):
+        self.q = torch.zeros((0, n_actions))
+        self.version = torch.zeros(0, dtype=torch.int64)
+        self.index = torch.zeros(0, dtype=torch.int64)
+
+    def _fit(self, size: int) -> None:
+        if size > len(self.q):  # the replay grew: keep what is cached
+            n = len(self.q)
+            q, version, index = self.q, self.version, self.index
+            self.q = torch.zeros((size, q.shape[1]))
+            self.version = torch.full((size,), -1, dtype=torch.int64)
+            self.index = torch.full((size,), -1, dtype=torch.int64)
+            self.q[:n], self.version[:n], self.index[:n] = q, version, index
+
+    def values(
+        self,
+        idx: torch.Tensor,
+        replay: ReplayBuffer,
+        next_obs: torch.Tensor,
+        target: nn.Module,
+        version: int,
+    ) -> torch.Tensor:
+        self._fit(replay.allocated)
+        held = replay.index_of(idx)
+        stale = ((self.version[idx] != version) | (self.index[idx] != held)).nonzero().squeeze(1)
+        if len(stale):
+            rows = idx[stale]
+            self.q[rows] = target(next_obs[stale])
+            self.version[rows] = version
+            self.index[rows] = held[stale]
+        return self.q[idx]
+
+    @property
+    def filled(self) -> int:
+        """Slots holding a value computed with some target network."""
+        return int((self.version >= 0).sum())

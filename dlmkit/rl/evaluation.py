@@ -224,33 +224,7 @@ def evaluate(
         q = ScriptedPolicy(env)
     res = run_episodes(q, env, task, episodes, seed=seed, band=band, epsilon=epsilon)
     records = res.pop("episodes")
-    bins = config.band_bins
-    per_band = []
-    for k in range(bins):
-        inside = [
-            r["success"] for r in records if min(int(r["start_difficulty"] * bins), bins - 1) == k
-        ]
-        per_band.append(
-            {
-                "band": [k / bins, (k + 1) / bins],
-                "successes": int(sum(inside)),
-                "total": len(inside),
-            }
-        )
-    per_clearance = []
-    for lo, hi in itertools.pairwise(CLEARANCE_BINS):
-        inside = [
-            r["success"]
-            for r in records
-            if r["start_clearance"] is not None and lo <= r["start_clearance"] < hi
-        ]
-        per_clearance.append(
-            {
-                "clearance": [lo, hi if math.isfinite(hi) else None],
-                "successes": int(sum(inside)),
-                "total": len(inside),
-            }
-        )
+    per_band, per_clearance = _per_band(records, config.band_bins), _per_clearance(records)
     summary_path = run / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
     out = {
@@ -271,16 +245,56 @@ def evaluate(
         "episodes": records,
     }
     if write:
-        name = "eval.json" if tuple(band) == (0.0, 1.0) else f"eval-{band[0]:g}-{band[1]:g}.json"
-        name = f"random-{name}" if random_policy else name
-        name = f"scripted-{name}" if scripted_policy else name
-        name = f"eps{epsilon:g}-{name}" if epsilon > 0 else name
-        name = (
-            f"best-{name}" if policy == "best" and not (random_policy or scripted_policy) else name
-        )
-        with atomic_path(run / name) as tmp:
+        which = "random" if random_policy else "scripted" if scripted_policy else policy
+        with atomic_path(run / _file_name(band, epsilon, which)) as tmp:
             tmp.write_text(json.dumps(out, indent=2) + "\n")
     return out
+
+
+def _per_band(records: list[dict], bins: int) -> list[dict[str, Any]]:
+    """Successes and totals of the test starts in each of ``bins`` bins of the total DLM."""
+    out = []
+    for k in range(bins):
+        inside = [
+            r["success"] for r in records if min(int(r["start_difficulty"] * bins), bins - 1) == k
+        ]
+        out.append(
+            {
+                "band": [k / bins, (k + 1) / bins],
+                "successes": int(sum(inside)),
+                "total": len(inside),
+            }
+        )
+    return out
+
+
+def _per_clearance(records: list[dict]) -> list[dict[str, Any]]:
+    """Successes and totals by the start footprint's clearance (:data:`CLEARANCE_BINS`)."""
+    out = []
+    for lo, hi in itertools.pairwise(CLEARANCE_BINS):
+        inside = [
+            r["success"]
+            for r in records
+            if r["start_clearance"] is not None and lo <= r["start_clearance"] < hi
+        ]
+        out.append(
+            {
+                "clearance": [lo, hi if math.isfinite(hi) else None],
+                "successes": int(sum(inside)),
+                "total": len(inside),
+            }
+        )
+    return out
+
+
+def _file_name(band: tuple[float, float], epsilon: float, which: str) -> str:
+    """``eval.json`` for the paper's test of the final policy; prefixes and a band suffix say
+    what else was tested (``best-``, ``random-``, ``scripted-``, ``eps0.3-``)."""
+    name = "eval.json" if tuple(band) == (0.0, 1.0) else f"eval-{band[0]:g}-{band[1]:g}.json"
+    if which in ("random", "scripted"):
+        name = f"{which}-{name}"
+    name = f"eps{epsilon:g}-{name}" if epsilon > 0 else name
+    return f"best-{name}" if which == "best" else name
 
 
 def greedy_policy(q: Any):

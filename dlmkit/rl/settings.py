@@ -10,7 +10,7 @@ from dataclasses import fields
 from typing import Any
 
 from ..errors import ConfigError
-from .config import DQNConfig, _type_of
+from .config import DQNConfig, field_type
 
 __all__ = [
     "SETTINGS",
@@ -116,7 +116,7 @@ def add_config_arguments(
     for f in fields(DQNConfig):
         if f.name in skip:
             continue
-        t, _ = _type_of(f)
+        t, _ = field_type(f)
         flag = "--" + f.name.replace("_", "-")
         kwargs: dict[str, Any] = {"metavar": f.name.upper()}
         if t is bool:

@@ -160,14 +160,9 @@ def train(
             ended = run.step(actions)  # step and store
             run.learn()  # learn
             for i in ended:  # report each finished episode, then start the next one
-                ep = run.running[i]
-                run.curriculum.update(ep.success, ep.band)
-                stats.episode += 1
-                stats.wall_time = time.perf_counter() - t0
-                row = episode_row(stats, ep, run.agent.updates, config)
+                row = run.end_episode(i, time.perf_counter() - t0)
                 log.row(row)
-                run.after_episode()
-                _show(bar, ep, row)
+                _show(bar, run.running[i], row)
                 stop = run.over()
                 if evaluator is not None and (stats.episode % config.eval_every == 0 or stop):
                     t_eval = time.perf_counter()
@@ -215,7 +210,7 @@ class _Run:
         self.obs_dim = int(np.prod(self.envs[0].observation_space.shape))
         self.n_actions = int(self.envs[0].action_space.n)
         self.agent = DQNAgent(self.obs_dim, self.n_actions, config, seed=config.seed)
-        self.replay = ReplayBuffer(self.obs_dim, config.buffer_size, n_actions=self.n_actions)
+        self.replay = ReplayBuffer(self.obs_dim, config.buffer_size)
         # one n-step writer per env (n_step > 1); at 1 each step is stored as it is
         self.writers = None
         if config.n_step > 1:
@@ -305,10 +300,16 @@ class _Run:
             if cfg.target_unit == "updates" and agent.updates % cfg.target_period == 0:
                 agent.sync_target()
 
-    def after_episode(self) -> None:
-        cfg = self.config
-        if cfg.target_unit == "episodes" and self.stats.episode % cfg.target_period == 0:
+    def end_episode(self, i: int, wall_time: float) -> dict[str, Any]:
+        """Report env i's finished episode to the curriculum; its log row."""
+        ep, stats, cfg = self.running[i], self.stats, self.config
+        self.curriculum.update(ep.success, ep.band)
+        stats.episode += 1
+        stats.wall_time = wall_time
+        row = episode_row(stats, ep, self.agent.updates, cfg)
+        if cfg.target_unit == "episodes" and stats.episode % cfg.target_period == 0:
             self.agent.sync_target()
+        return row
 
     def snapshot(self) -> dict[str, Any]:
         self.agent.invalidate_cache()  # the cache is not saved; see DQNAgent.invalidate_cache
