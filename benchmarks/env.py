@@ -309,17 +309,29 @@ def main(argv=None) -> int:
     ours = PusherEnv()  # the warehouse, default starts (DLM sampler), no rendering
     made = gym.make("dlmkit/Pusher-v0")  # the same behind gymnasium.make's wrappers
     made.reset(seed=0)  # builds the shared DLM before any timing
+    # the path-length field in the reward and the observation (issue: map-aware learning)
+    geo = PusherEnv(reward="geodesic", observation="geodesic")
+    sparse = PusherEnv(reward="sparse")
     reimpl = make_pusht_reimplementation()
     real, why = real_pusht_in_process()
-    for env in (ours, made, reimpl):  # warm-up: first-use caches, allocator, branch history
+    for env in (ours, made, geo, sparse, reimpl):  # warm-up: first-use caches, allocator
         steps_per_second(env, 1000, seed=99, episode=300)
 
-    rates: dict[str, list[float]] = {"ours": [], "ours_make": [], "reimpl": [], "real": []}
+    rates: dict[str, list[float]] = {
+        "ours": [],
+        "ours_make": [],
+        "geo": [],
+        "sparse": [],
+        "reimpl": [],
+        "real": [],
+    }
     real_reset = real_pymunk = None
     use_child = real is None and bool(args.pusht_python)
     for r in range(args.repeats):
         rates["ours"].append(steps_per_second(ours, args.steps, seed=r))
         rates["ours_make"].append(steps_per_second(made, args.steps, seed=r))
+        rates["geo"].append(steps_per_second(geo, args.steps, seed=r))
+        rates["sparse"].append(steps_per_second(sparse, args.steps, seed=r))
         rates["reimpl"].append(steps_per_second(reimpl, args.steps // 4, seed=r, episode=300))
         if real is not None:
             rates["real"].append(steps_per_second(real, args.steps // 4, seed=r, episode=300))
@@ -351,6 +363,11 @@ def main(argv=None) -> int:
     print(
         f"{'dlmkit/Pusher-v0 via gymnasium.make (checker wrappers)':58s} {med['ours_make']:10.0f}"
     )
+    print(
+        f"{'  reward=geodesic, observation=geodesic (27 floats)':58s} {med['geo']:10.0f}"
+        f"   ({med['geo'] / med['ours']:.2f}x of the paper's reward and observation)"
+    )
+    print(f"{'  reward=sparse':58s} {med['sparse']:10.0f}")
     if "real" in med:
         print(
             f"{'gym-pusht PushT-v0, state obs (real, pymunk ' + str(real_pymunk) + ')':58s} "
@@ -368,7 +385,8 @@ def main(argv=None) -> int:
     print(
         f"ratio dlmkit / {ref_name}: {med['ours'] / ref:.1f}x (target >= 5x; "
         f"{'met' if med['ours'] / ref >= 5 else 'NOT met'}), absolute target 20000 steps/s "
-        f"{'met' if med['ours'] >= 20000 else 'NOT met'}"
+        f"{'met' if med['ours'] >= 20000 else 'NOT met'}; geodesic "
+        f"{'met' if med['geo'] >= 20000 else 'NOT met'}"
     )
     print(
         f"reset(): default start (DLM sampler + robot near) {reset_default * 1e6:.0f} us, "

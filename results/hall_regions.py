@@ -1,0 +1,66 @@
+"""Test success on the hall (examples/maps/hall.yaml) by where the object started: above the
+wall, below it right of x = 3 (a short push round the wall's end), and below it left of x = 3
+(the long push round it). Reads the eval.json (or best-eval.json) of every run directory.
+
+    python results/hall_regions.py runs/hall-geo              # final policies
+    python results/hall_regions.py runs/hall-geo --best       # best in-training policies
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections import defaultdict
+from pathlib import Path
+
+REGIONS = ("above the wall", "below, x > 3", "below, x < 3")
+
+
+def region(x: float, y: float) -> str:
+    if y > 3.0:
+        return REGIONS[0]
+    return REGIONS[1] if x > 3.0 else REGIONS[2]
+
+
+def t95(n: int) -> float:
+    table = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306}
+    return table.get(n, 1.96)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("out", type=Path, help="a dlmkit table4 --out directory")
+    ap.add_argument("--best", action="store_true", help="read best-eval.json")
+    args = ap.parse_args()
+    name = "best-eval.json" if args.best else "eval.json"
+    arms: dict[str, list[dict]] = defaultdict(list)
+    for f in sorted(args.out.glob(f"*/{name}")):
+        d = json.loads(f.read_text())
+        arms[d["curriculum"]].append(d)
+    print("| arm | seeds | test success (t 95 % over seeds) | " + " | ".join(REGIONS) + " |")
+    print("|---|---|---|" + "---|" * len(REGIONS))
+    for arm, runs in sorted(arms.items()):
+        rates = [r["success_rate"] for r in runs]
+        n = len(rates)
+        mean = sum(rates) / n
+        sd = math.sqrt(sum((v - mean) ** 2 for v in rates) / (n - 1)) if n > 1 else 0.0
+        half = t95(n - 1) * sd / math.sqrt(n) if n > 1 else math.nan
+        ok: dict[str, int] = defaultdict(int)
+        tot: dict[str, int] = defaultdict(int)
+        for r in runs:
+            for e in r["episodes"]:
+                k = region(*e["object_pose"][:2])
+                tot[k] += 1
+                ok[k] += bool(e["success"])
+        cells = [f"{ok[k]}/{tot[k]} = {ok[k] / max(tot[k], 1):.2f}" for k in REGIONS]
+        seeds = ", ".join(str(r["seed"]) for r in runs)
+        print(
+            f"| {arm} | {seeds} | {mean:.3f} [{mean - half:.2f}, {mean + half:.2f}] | "
+            + " | ".join(cells)
+            + " |"
+        )
+
+
+if __name__ == "__main__":
+    main()
