@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -253,6 +254,40 @@ class Map:
 # --------------------------------------------------------------------------- YAML version 1
 
 
+def short(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for error messages about file contents.
+
+    Examples
+    --------
+    >>> short("x" * 200).endswith("… (202 chars)")
+    True
+    """
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[: limit - 1]}… ({len(text)} chars)"
+
+
+#: Map files larger than this are refused before parsing (a map YAML is a few kB; a polygon
+#: traced from a floor plan a few MB).
+MAX_YAML_BYTES = 32 * 2**20
+
+
+def _safe_yaml(text: str, source: str) -> Any:
+    """Parse YAML text with anchors and aliases refused: a map has no use for them, and nested
+    aliases expand a few hundred bytes into gigabytes (a "billion laughs" file)."""
+    import yaml
+
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
+            mark = event.start_mark
+            raise MapError(
+                "YAML anchors and aliases (&name, *name) are not allowed in map files; write "
+                "the values out",
+                source=source,
+                field=f"line {mark.line + 1}",
+            )
+    return yaml.safe_load(text)
+
+
 class _Reader:
     """Reads typed fields out of nested YAML data and reports errors with their path."""
 
@@ -273,17 +308,17 @@ class _Reader:
 
     def number(self, value: Any, where: str, *, positive: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(where, f"expected a number, got {value!r}")
+            raise self.fail(where, f"expected a number, got {short(value)}")
         v = float(value)
         if not math.isfinite(v):
-            raise self.fail(where, f"must be a finite number, got {value!r}")
+            raise self.fail(where, f"must be a finite number, got {short(value)}")
         if positive and v <= 0:
-            raise self.fail(where, f"must be positive, got {value!r}")
+            raise self.fail(where, f"must be positive, got {short(value)}")
         return v
 
     def point(self, value: Any, where: str, n: int = 2) -> tuple[float, ...]:
         if not isinstance(value, (list, tuple)) or len(value) != n:
-            raise self.fail(where, f"expected a list of {n} numbers, got {value!r}")
+            raise self.fail(where, f"expected a list of {n} numbers, got {short(value)}")
         return tuple(self.number(v, f"{where}[{i}]") for i, v in enumerate(value))
 
     def polygon(self, value: Any, where: str) -> np.ndarray:
@@ -319,7 +354,9 @@ class _Reader:
 
     def shape(self, value: Any, where: str, *, allow: Sequence[str]) -> tuple[str, Any]:
         if not isinstance(value, Mapping):
-            raise self.fail(where, f"expected one of {{{', '.join(allow)}: ...}}, got {value!r}")
+            raise self.fail(
+                where, f"expected one of {{{', '.join(allow)}: ...}}, got {short(value)}"
+            )
         kinds = [k for k in allow if k in value]
         if len(kinds) != 1:
             raise self.fail(
@@ -404,7 +441,7 @@ def map_from_dict(data: Mapping, *, source: str = "") -> Map:
         raise r.fail("", "the file is not a YAML mapping; see examples/maps/warehouse.yaml")
     version = r.get(data, "version", "", 1)
     if version != 1:
-        raise r.fail("version", f"unsupported format version {version!r}; this dlmkit reads 1")
+        raise r.fail("version", f"unsupported format version {short(version)}; this dlmkit reads 1")
     resolution = r.number(r.get(data, "resolution", ""), "resolution", positive=True)
     kind, spec = r.shape(r.get(data, "boundary", ""), "boundary", allow=("rect", "polygon"))
     boundary = (
@@ -529,8 +566,22 @@ def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
             f"image file {str(image_path)!r} not found; check the path "
             "(it is relative to the YAML file)",
         )
-    image = cv2.imread(str(image_path), cv2.IMREAD_UNCHANGED)
-    if image is None:
+    width, height = _image_size(image_path, r)
+    from .grid import DEFAULT_MEMORY_LIMIT, bytes_per_cell
+
+    need = width * height * bytes_per_cell(1)  # the least a DLM of this raster takes
+    if need > DEFAULT_MEMORY_LIMIT:
+        raise r.fail(
+            "image",
+            f"{width} x {height} pixels would need about {need / 2**30:.1f} GiB for the DLM, "
+            f"over the {DEFAULT_MEMORY_LIMIT / 2**30:.1f} GiB limit; crop or downsample the image",
+        )
+    try:
+        image = cv2.imread(str(image_path), cv2.IMREAD_UNCHANGED)
+    except cv2.error as e:
+        first = (str(e).strip().splitlines() or ["decoder error"])[-1][:120]
+        raise r.fail("image", f"{str(image_path)!r} cannot be decoded ({first})") from None
+    if image is None or image.shape[:2] != (height, width):
         raise r.fail("image", f"{str(image_path)!r} is not a readable PGM/PNG image")
     if image.ndim == 3:  # OpenCV gives BGR(A); Nav2 reads RGB(A)
         image = image[..., [2, 1, 0, 3][: image.shape[2]]] if image.shape[2] in (3, 4) else image
@@ -544,7 +595,7 @@ def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
         )
     negate = r.get(data, "negate", "", 0)
     if negate not in (0, 1, True, False):
-        raise r.fail("negate", f"expected 0 or 1, got {negate!r}")
+        raise r.fail("negate", f"expected 0 or 1, got {short(negate)}")
     occ_t = r.number(r.get(data, "occupied_thresh", "", 0.65), "occupied_thresh")
     free_t = r.number(r.get(data, "free_thresh", "", 0.196), "free_thresh")
     if not 0.0 <= free_t <= occ_t <= 1.0:
@@ -554,7 +605,7 @@ def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
         )
     mode = str(r.get(data, "mode", "", "trinary")).lower()
     if mode not in ("trinary", "scale", "raw"):
-        raise r.fail("mode", f"unknown mode {mode!r}; use trinary, scale or raw")
+        raise r.fail("mode", f"unknown mode {short(mode)}; use trinary, scale or raw")
     occ = occupancy_from_ros(
         image, negate=bool(negate), occupied_thresh=occ_t, free_thresh=free_t, mode=mode
     )
@@ -595,6 +646,27 @@ def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
     return m
 
 
+def _image_size(path: Path, r: _Reader) -> tuple[int, int]:
+    """(width, height) from a PNG or PNM (PGM, PPM, PBM) header, read before any decoding,
+    so that the memory guard applies to what the image declares."""
+    with open(path, "rb") as fh:
+        head = fh.read(4096)
+    if head.startswith(b"\x89PNG\r\n\x1a\n") and head[12:16] == b"IHDR":
+        return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+    if len(head) > 2 and head[:1] == b"P" and head[1:2] in b"123456":
+        # magic, then width and height as ASCII integers, with # comments anywhere between
+        tokens = re.sub(rb"#[^\n]*", b" ", head[2:]).split()
+        try:
+            return int(tokens[0]), int(tokens[1])
+        except (IndexError, ValueError):
+            raise r.fail("image", f"{str(path)!r}: malformed PGM/PPM header") from None
+    raise r.fail(
+        "image",
+        f"{str(path)!r} is not a readable PNG or PGM image (the formats of ROS map_server maps); "
+        "convert it, e.g. with 'convert map.bmp map.png'",
+    )
+
+
 def load_map(
     path: str | os.PathLike,
     *,
@@ -624,11 +696,17 @@ def load_map(
     r = _Reader(source)
     if not p.is_file():
         raise MapError("file not found; check the path", source=source)
+    if p.stat().st_size > MAX_YAML_BYTES:
+        raise MapError(
+            f"{p.stat().st_size / 2**20:.0f} MB is too large for a map file (limit "
+            f"{MAX_YAML_BYTES // 2**20} MB); is it the map's YAML?",
+            source=source,
+        )
     try:
         text = p.read_bytes().decode("utf-8")
         if "\x00" in text:
             raise UnicodeDecodeError("utf-8", b"", 0, 1, "NUL byte")
-        data = yaml.safe_load(text)
+        data = _safe_yaml(text, source)
     except UnicodeDecodeError:
         raise MapError(
             "not a text YAML file (binary content); pass the map's .yaml file, not its image",

@@ -123,7 +123,8 @@ def load_trained(spec: str) -> tuple[dict, object]:
             f"--policy: {spec!r}: this dlmkit has no trainer (dlmkit.rl) to "
             "read checkpoints with; use random or push"
         ) from None
-    config, q = load_run(run_dir)  # raises CheckpointError itself
+    which = "best" if Path(spec).name == "best_policy.pt" else "final"
+    config, q = load_run(run_dir, which)  # raises CheckpointError itself
 
     from ..rl.config import env_kwargs
 

@@ -163,7 +163,7 @@ def collect(
         for seed in seeds:
             f = out / f"{setting}-{name}-s{seed}" / file
             if f.exists():
-                runs.append(json.loads(f.read_text()))
+                runs.append(_read_result(f))
         if not runs:
             continue
         rates = [r["success_rate"] for r in runs]
@@ -189,6 +189,34 @@ def collect(
             }
         )
     return rows
+
+
+#: Keys of a test result that the table reads.
+_RESULT_KEYS = ("success_rate", "successes", "total", "seed", "robot_travel", "object_travel")
+_MAX_RESULT_BYTES = 64 * 2**20
+
+
+def _read_result(f: Path) -> dict[str, Any]:
+    """A test result (``eval.json``) as the table needs it; one clear error for a file that is
+    too large, not JSON, or not a dlmkit test result."""
+    from ..errors import CheckpointError
+
+    if f.stat().st_size > _MAX_RESULT_BYTES:
+        raise CheckpointError(f"{f}: {f.stat().st_size / 2**20:.0f} MB is not a test result")
+    try:
+        res = json.loads(f.read_text())
+    except (UnicodeDecodeError, ValueError) as e:
+        raise CheckpointError(f"{f}: not a JSON test result ({str(e)[:80]})") from None
+    numbers = isinstance(res, dict) and all(
+        isinstance(res.get(k), (int, float)) and not isinstance(res.get(k), bool)
+        for k in _RESULT_KEYS
+    )
+    if not numbers:
+        raise CheckpointError(
+            f"{f}: not a dlmkit test result (needs numbers {', '.join(_RESULT_KEYS)}); "
+            "rerun 'dlmkit eval' on the run or remove the file"
+        )
+    return res
 
 
 def _sd(x: list[float]) -> float:

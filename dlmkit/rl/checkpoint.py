@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import contextlib
 import os
+import pickle
+import re
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +28,7 @@ __all__ = [
     "RESUME_CHANGES",
     "Checkpoints",
     "read_checkpoint",
+    "load_data",
     "rng_state",
     "set_rng_state",
     "save_policy",
@@ -74,8 +77,10 @@ class Checkpoints:
         state = read_checkpoint(self.path)
         for c in state["replay"]["chunks"]:
             try:
-                chunk = torch.load(self.dir / c["name"], weights_only=True)
-            except (OSError, RuntimeError) as e:
+                chunk = load_data(self.dir / c["name"], "replay chunk")
+            except CheckpointError:
+                raise
+            except OSError as e:
                 raise CheckpointError(
                     f"{self.dir / c['name']}: replay chunk missing or unreadable ({e})"
                 ) from None
@@ -96,15 +101,42 @@ class Checkpoints:
         return state
 
 
+def load_data(path: Path, what: str = "file") -> Any:
+    """A file that dlmkit wrote, read as data only: tensors, numbers, strings and plain
+    containers. Nothing in the file runs (``torch.load(weights_only=True)``).
+
+    Raises
+    ------
+    CheckpointError
+        For a file that holds anything else (one line: which file, what was found, what to
+        do) or that is torn or not a torch file.
+    """
+    try:
+        return torch.load(path, weights_only=True, map_location="cpu")
+    except pickle.UnpicklingError as e:
+        found = _refused_object(str(e))
+        raise CheckpointError(
+            f"{path}: refused: the {what} holds {found}, not only tensors and plain data, and "
+            "dlmkit runs no code from files; use a file written by dlmkit, or re-save one you "
+            "trust as data (see SECURITY.md)"
+        ) from None
+    except Exception as e:  # a torn or foreign file: say which, not a traceback
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0][:120]
+        raise CheckpointError(f"{path}: unreadable {what} ({first})") from None
+
+
+def _refused_object(message: str) -> str:
+    """The object that torch's data-only unpickler refused, from its error message."""
+    m = re.search(r"(?:GLOBAL|global|Unsupported operand|Unsupported class)\s*([\w.]+)", message)
+    return f"a Python object ({m.group(1)[:80]})" if m else "a Python object"
+
+
 def read_checkpoint(path: Path) -> dict[str, Any]:
     if not path.exists():
         raise CheckpointError(
             f"{path}: no checkpoint to resume from; start the run again without --resume"
         )
-    try:
-        state = torch.load(path, weights_only=False)
-    except Exception as e:  # a torn or foreign file: say which, not a traceback
-        raise CheckpointError(f"{path}: unreadable checkpoint ({e})") from None
+    state = load_data(path, "checkpoint")
     if not isinstance(state, dict) or state.get("version") != CKPT_VERSION:
         got = state.get("version") if isinstance(state, dict) else type(state).__name__
         raise CheckpointError(
@@ -208,13 +240,16 @@ def load_policy(path: str | Path, which: str = "final") -> tuple[DQNConfig, Any]
             f"{run}: no policy.pt or checkpoint.pt; is it a run directory "
             "written by 'dlmkit train'?"
         )
+    state = load_data(file, "policy file")
     try:
-        state = torch.load(file, weights_only=False)
-    except Exception as e:
-        raise CheckpointError(f"{file}: unreadable ({e})") from None
-    config = DQNConfig.from_dict(state["config"])
-    weights = state["q"] if "q" in state else state["agent"]["q"]
-    q = QNetwork(state["obs_dim"], state["n_actions"], config.hidden)
-    q.load_state_dict(weights)
+        config = DQNConfig.from_dict(state["config"])
+        weights = state["q"] if "q" in state else state["agent"]["q"]
+        q = QNetwork(int(state["obs_dim"]), int(state["n_actions"]), config.hidden)
+        q.load_state_dict(weights)
+    except (KeyError, TypeError, ValueError, RuntimeError) as e:
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0][:120]
+        raise CheckpointError(
+            f"{file}: not a dlmkit policy ({type(e).__name__}: {first})"
+        ) from None
     q.eval()
     return config, q
