@@ -255,3 +255,15 @@ def test_the_run_config_chooses_reward_observation_and_shaping_form():
     for field, bad in (("reward", "dense"), ("observation", "image"), ("shaping", "ng")):
         with pytest.raises(ConfigError, match=field):
             cfg.replace(**{field: bad})
+
+
+def test_the_path_field_example_in_the_env_docs_runs(monkeypatch):
+    import re
+
+    text = (ROOT / "docs" / "env.md").read_text()
+    section = text.split("## The path-length field in your own env", 1)[1].split("\n## ", 1)[0]
+    (block,) = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    monkeypatch.chdir(ROOT)
+    namespace: dict = {"__name__": "docs"}
+    exec(compile(block, "docs/env.md", "exec"), namespace)
+    assert namespace["length"] > 7

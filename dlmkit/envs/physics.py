@@ -4,7 +4,7 @@ object that slides with Coulomb floor friction.
 Units are metres, kilograms and seconds. The scene is built once; a new episode teleports the
 two bodies (:meth:`PushScene.place`), which is about ten times cheaper than rebuilding the space.
 
-Why it is built the way it is (measurements in ``shared/notes/pymunk-pushing.md``):
+Why it is built the way it is (each point was measured while the scene was built):
 
 * ``collision_slop`` defaults to 0.1, a value for pixel units; in metres it lets bodies sink
   15 cm into walls, so it is set to a few millimetres.

@@ -173,9 +173,9 @@ class PusherEnv(gym.Env):
         and lets a 1000-step episode cover 30 m of driving). DQN learns the warehouse far
         better at 1.0 s, which the paper's own figures point to (``docs/train.md``).
     d_success : float, default 0.5
-        Success radius in metres (not given by the paper; 0.5 m was the only value with which a
-        DQN probe learned, see ``shared/notes/dqn-pusher-probe.md``; 0.3 m keeps the goal
-        under the pallet at success).
+        Success radius in metres (not given by the paper; 0.5 m was the only value with which an
+        early DQN probe learned of those tried; 0.3 m keeps the goal under the pallet at
+        success).
     max_steps : int, default 1000
     linear_speed, angular_speed : float, default 0.3 m/s and 1.0 rad/s
     success_reward, contact_penalty : float, default 1.0 and 0.01

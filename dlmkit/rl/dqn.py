@@ -1,7 +1,7 @@
 """DQN pieces: the Q-network, a contiguous replay buffer that grows as it fills, and the agent
 (acting and one gradient update).
 
-Speed notes (2 shared CPU cores, see ``shared/notes/dqn-pusher-probe.md``): the update dominates
+Speed notes (2 shared CPU cores, ``benchmarks/train.py``): the update dominates
 (4-7 ms at batch 512), so it uses fused Adam, flushes denormals, samples the batch with one
 ``torch.randint`` and index reads on torch views of the numpy storage (no copies of the
 buffer, no per-step allocations), and acts in ``inference_mode`` on all envs at once.
