@@ -151,8 +151,15 @@ def save_color(
         plt.close(fig)
 
 
+def ros_image_path(path: str | os.PathLike) -> Path:
+    """The image that :func:`save_ros` writes beside ``NAME.yaml``: ``NAME.ros.png``, a name
+    that :func:`save_png` of ``NAME.png`` does not overwrite (nor the reverse)."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}.ros.png")
+
+
 def save_ros(dlm: DifficultyMap, path: str | os.PathLike, layer: str = "total") -> None:
-    """Write ``NAME.yaml`` + ``NAME.png`` for ROS map_server.
+    """Write ``NAME.yaml`` + ``NAME.ros.png`` for ROS map_server.
 
     The image is gray + alpha in ``scale`` mode with thresholds 0 and 1, so map_server reads
     each valid cell as occupancy = round(100 difficulty) and invalid (transparent) cells as
@@ -162,7 +169,11 @@ def save_ros(dlm: DifficultyMap, path: str | os.PathLike, layer: str = "total") 
     from PIL import Image
 
     path = Path(path)
-    image_path = path.with_suffix(".png")
+    if path.suffix.lower() not in (".yaml", ".yml"):
+        from .errors import ConfigError
+
+        raise ConfigError(f"--ros: {str(path)!r} must end in .yaml (the map_server YAML)")
+    image_path = ros_image_path(path)
     gray = grayscale(dlm.layer(layer))
     alpha = np.where(np.isfinite(dlm.layer(layer)), 255, 0).astype(np.uint8)
     meta = {

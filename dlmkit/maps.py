@@ -288,6 +288,23 @@ def _safe_yaml(text: str, source: str) -> Any:
     return yaml.safe_load(text)
 
 
+#: Top-level fields of a dlmkit map file (version 1) and of a ROS map_server YAML.
+MAP_KEYS = ("version", "name", "resolution", "boundary", "obstacles", "goal", "robot", "object")
+ROS_KEYS = (
+    "image",
+    "resolution",
+    "origin",
+    "negate",
+    "occupied_thresh",
+    "free_thresh",
+    "mode",
+    "name",
+    "goal",
+    "robot",
+    "object",
+)
+
+
 class _Reader:
     """Reads typed fields out of nested YAML data and reports errors with their path."""
 
@@ -296,6 +313,17 @@ class _Reader:
 
     def fail(self, where: str, message: str) -> MapError:
         return MapError(message, source=self.source, field=where)
+
+    def known_keys(self, d: Mapping, known: tuple[str, ...]) -> None:
+        """Refuse a top-level key that the format does not have (a typo would otherwise drop
+        what it holds, e.g. ``obstacle:`` for ``obstacles:``)."""
+        import difflib
+
+        for key in d:
+            if key not in known:
+                close = difflib.get_close_matches(str(key), known, n=1)
+                hint = f"did you mean {close[0]!r}?" if close else f"known: {', '.join(known)}"
+                raise self.fail(str(key)[:80], f"unknown field; {hint}")
 
     def get(self, d: Mapping, key: str, where: str, default: Any = ...) -> Any:
         if not isinstance(d, Mapping):
@@ -439,6 +467,7 @@ def map_from_dict(data: Mapping, *, source: str = "") -> Map:
     r = _Reader(source)
     if not isinstance(data, Mapping):
         raise r.fail("", "the file is not a YAML mapping; see examples/maps/warehouse.yaml")
+    r.known_keys(data, MAP_KEYS)
     version = r.get(data, "version", "", 1)
     if version != 1:
         raise r.fail("version", f"unsupported format version {short(version)}; this dlmkit reads 1")
@@ -556,6 +585,7 @@ def _blocked_rectangles(blocked: np.ndarray) -> list[tuple[int, int, int, int]]:
 def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
     import cv2
 
+    r.known_keys(data, ROS_KEYS)
     image_name = r.get(data, "image", "")
     if not isinstance(image_name, str) or not image_name:
         raise r.fail("image", "expected the image file name")

@@ -46,7 +46,17 @@ def test_dlm_writes_every_output(tmp_path):
         "-q",
     )
     assert r.returncode == 0, r.stderr
-    assert {p.name for p in tmp_path.iterdir()} == {"w.png", "w.npz", "c.png", "w.yaml"}
+    assert {p.name for p in tmp_path.iterdir()} == {
+        "w.png",
+        "w.npz",
+        "c.png",
+        "w.yaml",
+        "w.ros.png",
+    }
+    # -o w.png and --ros w.yaml no longer share an image: w.png is the grayscale DLM
+    import cv2
+
+    assert cv2.imread(str(tmp_path / "w.png"), cv2.IMREAD_UNCHANGED).ndim == 2
     with np.load(tmp_path / "w.npz") as z:
         assert list(z.files) == [
             "distance",

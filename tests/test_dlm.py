@@ -132,8 +132,9 @@ def test_exports(tmp_path, warehouse_dlm):
     assert cv2.imread(str(tmp_path / "c.png")).shape[1] > 1000
     d.save_ros(tmp_path / "ros.yaml")
     meta = yaml.safe_load((tmp_path / "ros.yaml").read_text())
-    assert meta["image"] == "ros.png" and meta["mode"] == "scale"
-    rgba = cv2.imread(str(tmp_path / "ros.png"), cv2.IMREAD_UNCHANGED)
+    assert meta["image"] == "ros.ros.png" and meta["mode"] == "scale"
+    assert cv2.imread(str(tmp_path / "a.png")).shape[:2] == d.grid.shape  # not overwritten
+    rgba = cv2.imread(str(tmp_path / "ros.ros.png"), cv2.IMREAD_UNCHANGED)
     rgba = rgba[..., [2, 1, 0, 3]] if rgba.ndim == 3 and rgba.shape[2] == 4 else rgba
     occ = occupancy_from_ros(rgba, negate=False, occupied_thresh=1.0, free_thresh=0.0, mode="scale")
     assert (occ[~d.valid] == -1).all()
@@ -142,7 +143,7 @@ def test_exports(tmp_path, warehouse_dlm):
         "a.npz",
         "a.png",
         "c.png",
-        "ros.png",
+        "ros.ros.png",
         "ros.yaml",
     ]  # no temp files left
 

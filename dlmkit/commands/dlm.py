@@ -158,7 +158,15 @@ def run(args) -> int:
             f"{stem}_dlm_color.png",
             f"{stem}_dlm.npz",
         )
-    for path in (args.output, args.color, args.npz, args.ros):
+    kinds = (
+        ("-o", args.output, (".png", ".pgm")),
+        ("--color", args.color, (".png", ".pdf", ".svg")),
+        ("--npz", args.npz, (".npz",)),
+        ("--ros", args.ros, (".yaml", ".yml")),
+    )
+    for flag, path, suffixes in kinds:
+        if path and Path(path).suffix.lower() not in suffixes:
+            raise ConfigError(f"{flag}: {path!r} must end in {' or '.join(suffixes)}")
         if path and not Path(path).resolve().parent.is_dir():
             raise ConfigError(f"output: directory of {path!r} does not exist; create it first")
     t0 = time.perf_counter()
@@ -176,7 +184,9 @@ def run(args) -> int:
         written.append(args.npz)
     if args.ros:
         dlm.save_ros(args.ros, args.layer)
-        written.append(f"{args.ros} (+ {Path(args.ros).with_suffix('.png')})")
+        from ..export import ros_image_path
+
+        written.append(f"{args.ros} (+ {ros_image_path(args.ros)})")
     if not args.quiet:
         h, w = dlm.grid.shape
         import numpy as np

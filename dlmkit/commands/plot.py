@@ -43,6 +43,14 @@ def run(args: argparse.Namespace) -> int:
         if args.output
         else (Path(args.runs[0]) / "curves.png" if len(args.runs) == 1 else Path("curves.png"))
     )
+    from ..errors import ConfigError
+
+    if args.window < 1:
+        raise ConfigError(f"--window: a number of episodes >= 1, got {args.window}")
+    if out.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise ConfigError(f"--output: {str(out)!r} must end in .png, .pdf or .svg")
+    if not out.resolve().parent.is_dir():
+        raise ConfigError(f"--output: directory of {str(out)!r} does not exist; create it first")
     plot_runs(args.runs, out, window=args.window, group=args.group)
     print(f"wrote {out}", file=sys.stderr)
     return 0

@@ -98,6 +98,8 @@ def run(args: argparse.Namespace) -> int:
         for name in names:
             for seed in args.seeds:
                 d = out / f"{args.setting}-{name}-s{seed}"
+                wanted = setting(args.setting, curriculum=name, seed=seed, **changes)
+                _check_same_run(d, wanted)
                 if not (d / "policy.pt").exists():
                     resume = (d / "checkpoint.pt").exists()
                     print(
@@ -108,11 +110,13 @@ def run(args: argparse.Namespace) -> int:
                     if resume:
                         train(None, d, resume=True)
                     else:
-                        cfg = setting(args.setting, curriculum=name, seed=seed, **changes)
-                        train(cfg, d)
+                        train(wanted, d)
                 for policy, eps, file in _tests(args):
                     if policy == "best" and not (d / "best_policy.pt").exists():
-                        continue
+                        raise ConfigError(
+                            f"--best: {d} has no best_policy.pt (it was trained without "
+                            "--eval-every); drop --best or use another --out"
+                        )
                     if not (d / file).exists() or _stale(d / file, args):
                         res = evaluate(
                             d,
@@ -189,6 +193,27 @@ def collect(
             }
         )
     return rows
+
+
+#: Fields that do not change what a run learns: a finished run is reused whatever they are.
+_FREE_FIELDS = ("progress", "tensorboard", "threads", "checkpoint_every")
+
+
+def _check_same_run(d: Path, wanted: Any) -> None:
+    """Refuse a run folder whose saved config differs from the one this command would train."""
+    from ..rl.config import DQNConfig
+
+    if not (d / "config.json").exists():
+        return
+    saved = DQNConfig.load(d / "config.json").to_dict()
+    want = wanted.to_dict()
+    diff = [k for k in want if k not in _FREE_FIELDS and saved.get(k) != want[k]]
+    if diff:
+        shown = ", ".join(f"{k} {saved.get(k)!r} (asked {want[k]!r})" for k in diff[:4])
+        raise ConfigError(
+            f"{d}: holds a run with other settings: {shown}; use another --out for these "
+            "settings"
+        )
 
 
 #: Keys of a test result that the table reads.

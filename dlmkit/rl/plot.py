@@ -116,6 +116,6 @@ def plot_runs(
     ax_s.legend(fontsize=8, loc="best")
     out = Path(out)
     with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=120, format="png")
+        fig.savefig(tmp, dpi=120, format=Path(out).suffix.lstrip(".").lower() or "png")
     plt.close(fig)
     return out

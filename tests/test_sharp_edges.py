@@ -1,0 +1,100 @@
+"""What a newcomer met: outputs that overwrote each other, typos taken silently, run folders
+reused with other settings, and tracebacks where one line was due."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from .conftest import ROOT
+
+HALL = ROOT / "examples" / "maps" / "hall.yaml"
+
+
+def dlmkit(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "dlmkit", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
+
+
+def one_line(r, *needles):
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    for n in needles:
+        assert n in r.stderr, r.stderr
+
+
+def test_a_typo_in_a_map_field_is_refused(tmp_path):
+    path = tmp_path / "typo.yaml"
+    path.write_text(HALL.read_text().replace("obstacles:", "obstacle:"))
+    one_line(dlmkit("dlm", path, "-o", tmp_path / "h.png"), "obstacle", "did you mean 'obstacles'")
+    assert not (tmp_path / "h.png").exists()
+
+
+@pytest.mark.parametrize(
+    "flag, name, message",
+    [
+        ("-o", "out.txt", "must end in .png"),
+        ("--color", "out.txt", "must end in .png"),
+        ("--npz", "out.png", "must end in .npz"),
+        ("--ros", "rosmap.png", "must end in .yaml"),
+    ],
+)
+def test_outputs_of_the_wrong_kind_are_refused_before_the_build(tmp_path, flag, name, message):
+    one_line(dlmkit("dlm", HALL, flag, tmp_path / name, "-q"), message)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_ros_image_does_not_overwrite_the_dlm_image(tmp_path):
+    from dlmkit import build_dlm, load_map
+
+    dlm = build_dlm(load_map(HALL))
+    dlm.save_png(tmp_path / "w.png")
+    before = (tmp_path / "w.png").read_bytes()
+    dlm.save_ros(tmp_path / "w.yaml")
+    assert (tmp_path / "w.png").read_bytes() == before
+    assert "image: w.ros.png" in (tmp_path / "w.yaml").read_text()
+
+
+@pytest.fixture(scope="module")
+def tiny_table(tmp_path_factory):
+    pytest.importorskip("torch")
+    out = tmp_path_factory.mktemp("table")
+    args = ["--presets", "NC", "--seeds", 0, "--episodes", 2, "--test-episodes", 2]
+    r = dlmkit("table4", "--out", out, "--map", "room", "--no-progress", *args)
+    assert r.returncode == 0, r.stderr
+    return out, args
+
+
+def test_table4_refuses_a_run_made_with_other_settings(tiny_table):
+    out, args = tiny_table
+    r = dlmkit("table4", "--out", out, "--map", HALL, "--no-progress", *args)
+    one_line(r, "holds a run with other settings", "map")
+    r = dlmkit(
+        "table4", "--out", out, "--map", "room", "--no-progress", *args[:-4], "--episodes", 3
+    )
+    one_line(r, "episodes 2 (asked 3)")
+    r = dlmkit("table4", "--out", out, "--map", "room", "--no-progress", "--best", *args)
+    one_line(r, "--best", "no best_policy.pt")
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--window", "-3"], "--window"),
+        (["--window", "0"], "--window"),
+        (["-o", "curves.txt"], "must end in .png"),
+    ],
+)
+def test_plot_options_are_checked(tiny_table, tmp_path, args, message):
+    out, _ = tiny_table
+    run = next(out.glob("tuned-NC-s0"))
+    one_line(dlmkit("plot", run, *args, cwd=tmp_path), message)
+    assert list(tmp_path.iterdir()) == []
