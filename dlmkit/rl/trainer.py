@@ -34,6 +34,7 @@ from typing import Any, Protocol
 import numpy as np
 import torch
 
+from ..curriculum import Curriculum
 from ..io import atomic_path
 from .checkpoint import (
     CKPT_VERSION,
@@ -104,7 +105,7 @@ def train(
     changes: dict[str, Any] | None = None,
     env_factory: EnvFactory | None = None,
     starts: StartSource | None = None,
-    curriculum: Any = None,
+    curriculum: Curriculum | None = None,
     callback: Callable[[dict[str, Any]], bool | None] | None = None,
 ) -> TrainResult:
     """Train a DQN agent with the config's curriculum; write logs and checkpoints to ``out``.

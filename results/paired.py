@@ -1,0 +1,69 @@
+"""Paired differences of test success between presets of one ``dlmkit table4 --out`` folder,
+seed by seed, with a t 95 % interval over seeds.
+
+    python results/paired.py runs/wh-sparse NC PP1 GS      # every pair, the first minus the rest
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306}
+
+
+def results(out: Path, preset: str, name: str) -> dict[int, dict]:
+    found = {}
+    for f in out.glob(f"*-{preset}-s*/{name}"):
+        d = json.loads(f.read_text())
+        found[int(d["seed"])] = d
+    return found
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("out", type=Path)
+    ap.add_argument("presets", nargs="+")
+    ap.add_argument("--best", action="store_true", help="compare best-eval.json")
+    args = ap.parse_args()
+    name = "best-eval.json" if args.best else "eval.json"
+    runs = {p: results(args.out, p, name) for p in args.presets}
+    print("| preset | per seed (successes / 200) | mean (t 95 % over seeds) |")
+    print("|---|---|---|")
+    for p, by_seed in runs.items():
+        rates = [by_seed[s]["success_rate"] for s in sorted(by_seed)]
+        print(
+            f"| {p} | {', '.join(str(by_seed[s]['successes']) for s in sorted(by_seed))} | "
+            f"{_mean_ci(rates)} |"
+        )
+    print()
+    print("| difference | seeds | per seed (points) | mean (t 95 % over seeds) |")
+    print("|---|---|---|---|")
+    for a, b in [(args.presets[0], q) for q in args.presets[1:]] + [
+        (p, q) for i, p in enumerate(args.presets[1:], 1) for q in args.presets[i + 1 :]
+    ]:
+        seeds = sorted(set(runs[a]) & set(runs[b]))
+        diffs = [100 * (runs[b][s]["success_rate"] - runs[a][s]["success_rate"]) for s in seeds]
+        print(
+            f"| {b} − {a} | {', '.join(map(str, seeds))} | "
+            f"{', '.join(f'{d:+.1f}' for d in diffs)} | {_mean_ci(diffs, points=True)} |"
+        )
+
+
+def _mean_ci(x: list[float], points: bool = False) -> str:
+    if not x:
+        return "n/a"
+    m = sum(x) / len(x)
+    if len(x) < 2:
+        return f"{m:+.1f} (one seed)" if points else f"{m:.3f} (one seed)"
+    sd = math.sqrt(sum((v - m) ** 2 for v in x) / (len(x) - 1))
+    h = T95.get(len(x) - 1, 1.96) * sd / math.sqrt(len(x))
+    if points:
+        return f"{m:+.1f} [{m - h:+.1f}, {m + h:+.1f}]"
+    return f"{m:.3f} [{m - h:.2f}, {m + h:.2f}]"
+
+
+if __name__ == "__main__":
+    main()
