@@ -204,3 +204,21 @@ def test_the_curriculum_hubs_shared_block_is_private_to_the_user():
     board = _Board(2, 8)
     mode = os.stat(f"/dev/shm/{board.shm.name.lstrip('/')}").st_mode & 0o777
     assert mode == 0o600
+
+
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        ("a,b\n1,2\n", "not a dlmkit training log"),
+        ("episode,return,success_rate\n1,x,2\n", "not a number"),
+        ("\x00\x01garbage", "log.csv"),
+    ],
+)
+def test_plot_refuses_foreign_logs(tmp_path, content, message):
+    pytest.importorskip("matplotlib")
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "log.csv").write_text(content)
+    r, s = dlmkit("plot", run, "-o", tmp_path / "c.png")
+    refused(r, s, message)
+    assert not (tmp_path / "c.png").exists()

@@ -32,9 +32,22 @@ def read_log(run: str | Path) -> dict[str, np.ndarray]:
         raise CheckpointError(
             f"{path}: no training log; is {run} a run directory of 'dlmkit train'?"
         ) from None
+    except (UnicodeDecodeError, csv.Error) as e:
+        raise CheckpointError(f"{path}: not a training log ({str(e)[:80]})") from None
     if not rows:
         raise CheckpointError(f"{path}: the log has no episodes yet")
-    return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]}
+    missing = [c for c in ("episode", "return", "success_rate") if c not in rows[0]]
+    if missing:
+        raise CheckpointError(
+            f"{path}: not a dlmkit training log (no {', '.join(missing)} column); is {run} a "
+            "run directory of 'dlmkit train'?"
+        )
+    try:
+        return {
+            k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]
+        }
+    except (TypeError, ValueError) as e:
+        raise CheckpointError(f"{path}: a value is not a number ({str(e)[:80]})") from None
 
 
 def _moving_mean(x: np.ndarray, window: int) -> np.ndarray:
