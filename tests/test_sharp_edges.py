@@ -82,7 +82,7 @@ def test_table4_refuses_a_run_made_with_other_settings(tiny_table):
     )
     one_line(r, "episodes 2 (asked 3)")
     r = dlmkit("table4", "--out", out, "--map", "room", "--no-progress", "--best", *args)
-    one_line(r, "--best", "no best_policy.pt")
+    one_line(r, "--best", "no best policy without --eval-every")
 
 
 @pytest.mark.parametrize(

@@ -24,7 +24,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "table4",
         help=HELP,
         description="Train, test and tabulate curriculum presets over "
-        "seeds (the paper's Table 4). Runs go one after another into OUT/SETTING-PRESET-sSEED; "
+        "seeds (the paper's Table 4). Runs go into OUT/SETTING-PRESET-sSEED, --jobs of them at "
+        "once, each claimed before it starts (two sweeps over one OUT never train a run twice); "
         "finished runs are kept, unfinished ones resumed, so the command can be re-run after "
         "an interruption. Writes OUT/table.md, table.csv and table.json.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
@@ -68,6 +69,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--collect", action="store_true", help="only tabulate what is already trained and tested"
     )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="runs trained at once, one core each (default: the cores of this machine)",
+    )
     add_config_arguments(p, skip=("setting", "curriculum", "seed"))
     return p
 
@@ -86,56 +94,53 @@ def run(args: argparse.Namespace) -> int:
         )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.jobs is None:
+        from ..experiments.sweep import default_jobs
+
+        args.jobs = default_jobs()
+    outcome: dict[str, list[str]] = {"failed": []}
     if not args.collect:
         import signal
 
-        from ..rl.evaluation import evaluate
+        from ..experiments.sweep import RunSpec, run_sweep
         from ..rl.settings import config_changes, setting
-        from ..rl.trainer import train
 
         signal.signal(signal.SIGTERM, _raise_interrupt)
         changes = config_changes(args)
+        specs = []
         for name in names:
             for seed in args.seeds:
                 d = out / f"{args.setting}-{name}-s{seed}"
                 wanted = setting(args.setting, curriculum=name, seed=seed, **changes)
                 _check_same_run(d, wanted)
-                if not (d / "policy.pt").exists():
-                    resume = (d / "checkpoint.pt").exists()
-                    print(
-                        f"table4: {'resuming' if resume else 'training'} {d}",
-                        file=sys.stderr,
-                        flush=True,
+                if args.best and not wanted.eval_every:
+                    raise ConfigError(
+                        "--best: the runs keep no best policy without --eval-every N; add it "
+                        "or drop --best"
                     )
-                    if resume:
-                        train(None, d, resume=True)
-                    else:
-                        train(wanted, d)
-                for policy, eps, file in _tests(args):
-                    if policy == "best" and not (d / "best_policy.pt").exists():
-                        raise ConfigError(
-                            f"--best: {d} has no best_policy.pt (it was trained without "
-                            "--eval-every); drop --best or use another --out"
-                        )
-                    if not (d / file).exists() or _stale(d / file, args):
-                        res = evaluate(
-                            d,
-                            episodes=args.test_episodes,
-                            seed=args.test_seed,
-                            policy=policy,
-                            epsilon=eps,
-                        )
-                        print(
-                            f"table4: {d.name} ({file}): {res['successes']}/{res['total']}",
-                            file=sys.stderr,
-                            flush=True,
-                        )
+                tests = tuple(_tests(args))
+                redo = tuple(f for _, _, f in tests if (d / f).exists() and _stale(d / f, args))
+                specs.append(
+                    RunSpec(
+                        str(d),
+                        wanted.to_dict(),
+                        tests,
+                        test_episodes=args.test_episodes,
+                        test_seed=args.test_seed,
+                        redo=redo,
+                    )
+                )
+        outcome = run_sweep(specs, args.jobs)
+        for line in outcome["failed"]:
+            print(f"table4: failed: {line}", file=sys.stderr)
+        for folder in outcome["skipped"]:
+            print(f"table4: {folder} is held by another sweep; not tabulated", file=sys.stderr)
     rows = []
     for _, _, file in _tests(args):
         rows += collect(out, names, args.seeds, args.setting, file=file)
     _write(out, rows)
     print((out / "table.md").read_text())
-    return 0
+    return 1 if not args.collect and outcome["failed"] else 0
 
 
 def _tests(args: argparse.Namespace) -> list[tuple[str, float, str]]:
@@ -182,7 +187,12 @@ def collect(
                 "seeds": [r["seed"] for r in runs],
                 "per_seed": [f"{r['successes']}/{r['total']}" for r in runs],
                 "mean_rate": mean,
-                "seed_ci": [max(0.0, mean - half), min(1.0, mean + half)],  # a rate stays in [0, 1]
+                # a rate stays in [0, 1]; one seed gives no interval over seeds
+                "seed_ci": (
+                    [max(0.0, mean - half), min(1.0, mean + half)]
+                    if len(rates) > 1
+                    else [None, None]
+                ),
                 "pooled": f"{s}/{n}",
                 "pooled_rate": s / n,
                 "pooled_ci": [lo, hi],
@@ -211,8 +221,7 @@ def _check_same_run(d: Path, wanted: Any) -> None:
     if diff:
         shown = ", ".join(f"{k} {saved.get(k)!r} (asked {want[k]!r})" for k in diff[:4])
         raise ConfigError(
-            f"{d}: holds a run with other settings: {shown}; use another --out for these "
-            "settings"
+            f"{d}: holds a run with other settings: {shown}; use another --out for these settings"
         )
 
 
@@ -278,7 +287,7 @@ def _write(out: Path, rows: list[dict[str, Any]]) -> None:
     ]
     for r in rows:
         lo, hi = r["seed_ci"]
-        ci = f"[{lo:.2f}, {hi:.2f}]" if math.isfinite(lo) else "(one seed)"
+        ci = f"[{lo:.2f}, {hi:.2f}]" if lo is not None else "(one seed: n/a)"
         plo, phi = r["pooled_ci"]
         lines.append(
             f"| {r['preset']} | {r['setting']} | {', '.join(r['per_seed'])} | "
@@ -316,8 +325,7 @@ def _write(out: Path, rows: list[dict[str, Any]]) -> None:
                     r["setting"],
                     " ".join(map(str, r["seeds"])),
                     f"{r['mean_rate']:.4f}",
-                    f"{r['seed_ci'][0]:.4f}",
-                    f"{r['seed_ci'][1]:.4f}",
+                    *("" if v is None else f"{v:.4f}" for v in r["seed_ci"]),
                     r["pooled"],
                     f"{r['pooled_rate']:.4f}",
                     f"{r['pooled_ci'][0]:.4f}",

@@ -43,9 +43,7 @@ def read_log(run: str | Path) -> dict[str, np.ndarray]:
             "run directory of 'dlmkit train'?"
         )
     try:
-        return {
-            k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]
-        }
+        return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]}
     except (TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: a value is not a number ({str(e)[:80]})") from None
 

@@ -1,0 +1,202 @@
+"""Sweeps: train and test many runs of one protocol, in parallel on one machine, with nothing
+lost when a worker dies.
+
+Each run is a folder under the sweep's ``out``. Before a worker starts a run it **claims** the
+folder: ``CLAIM`` is created with ``O_EXCL`` and names the host and process, so two sweeps over
+the same folder never train one run twice. A claim whose process is gone (on this host) is
+taken over; a finished run (its tests written) is never redone; an unfinished one resumes from
+its checkpoint.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import sys
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError, DlmkitError
+
+__all__ = ["RunSpec", "Claim", "run_sweep", "default_jobs"]
+
+
+def default_jobs() -> int:
+    """The cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: its folder, its config (plain data) and its tests."""
+
+    folder: str
+    config: dict[str, Any]
+    tests: tuple[tuple[str, float, str], ...]  # (policy, epsilon, file)
+    test_episodes: int = 200
+    test_seed: int = 12345
+    redo: tuple[str, ...] = ()  # test files to write again (made with another protocol)
+
+
+@dataclass
+class Claim:
+    """The lock of a run folder: held while a worker trains or tests the run."""
+
+    folder: Path
+    path: Path = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.path = self.folder / "CLAIM"
+
+    def acquire(self) -> bool:
+        """Claim the folder; False if a live process holds it."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        me = {"host": socket.gethostname(), "pid": os.getpid(), "since": time.time()}
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                if not self._stale():
+                    return False
+                self.path.unlink(missing_ok=True)  # its process died: take the run over
+                continue
+            with os.fdopen(fd, "w") as fh:
+                json.dump(me, fh)
+            return True
+        return False
+
+    def _stale(self) -> bool:
+        try:
+            holder = json.loads(self.path.read_text())
+        except (OSError, ValueError):
+            return True  # torn by a kill between create and write
+        if holder.get("host") != socket.gethostname():
+            return False  # another machine's process: cannot tell, so leave it
+        try:
+            os.kill(int(holder["pid"]), 0)
+        except ProcessLookupError:
+            return True
+        except (PermissionError, KeyError, ValueError, TypeError):
+            return False
+        return False
+
+    def release(self) -> None:
+        self.path.unlink(missing_ok=True)
+
+
+def finished(spec: RunSpec) -> bool:
+    """Trained and every test written."""
+    d = Path(spec.folder)
+    tests = all((d / f).exists() for _, _, f in spec.tests)
+    return (d / "policy.pt").exists() and tests and not spec.redo
+
+
+def run_one(spec: RunSpec, threads: int = 1) -> str:
+    """Train (or resume) one run and write its tests; ``"done"``, ``"skipped"`` (another
+    process holds it) or ``"kept"`` (already finished)."""
+    if finished(spec):
+        return "kept"
+    claim = Claim(Path(spec.folder))
+    if not claim.acquire():
+        return "skipped"
+    try:
+        import torch
+
+        torch.set_num_threads(threads)
+        from ..rl.config import DQNConfig
+        from ..rl.evaluation import evaluate
+        from ..rl.trainer import train
+
+        d = Path(spec.folder)
+        if not (d / "policy.pt").exists():
+            if (d / "checkpoint.pt").exists():
+                train(None, d, resume=True)
+            else:
+                train(DQNConfig.from_dict(spec.config), d)
+        for policy, eps, file in spec.tests:
+            if file in spec.redo or not (d / file).exists():
+                evaluate(
+                    d,
+                    episodes=spec.test_episodes,
+                    seed=spec.test_seed,
+                    policy=policy,
+                    epsilon=eps,
+                )
+        return "done"
+    finally:
+        claim.release()
+
+
+def run_sweep(
+    specs: Sequence[RunSpec],
+    jobs: int,
+    *,
+    report: Callable[[str], None] | None = None,
+) -> dict[str, list[str]]:
+    """Run every spec, ``jobs`` at a time (1: in this process), one torch thread each.
+
+    Returns
+    -------
+    dict
+        Folder lists under ``done``, ``kept``, ``skipped`` and ``failed`` (with the error).
+    """
+    if jobs < 1:
+        raise ConfigError(f"--jobs: need at least 1, got {jobs}")
+    report = report or (lambda line: print(line, file=sys.stderr, flush=True))
+    outcome: dict[str, list[str]] = {"done": [], "kept": [], "skipped": [], "failed": []}
+    todo = [s for s in specs if not finished(s)]
+    outcome["kept"] = [s.folder for s in specs if finished(s)]
+    start, durations = time.time(), []
+
+    def line(running: int) -> str:
+        left = len(todo) - len(durations) - running
+        eta = ""
+        if durations:
+            per = sum(durations) / len(durations)
+            eta = f", ETA {per * (left + running) / min(jobs, max(left + running, 1)) / 60:.0f} min"
+        return (
+            f"sweep: {len(outcome['done'])} done, {running} running, {len(outcome['failed'])} "
+            f"failed, {left} waiting, {len(outcome['kept'])} kept{eta}"
+        )
+
+    def record(spec: RunSpec, fut_result: Callable[[], str], began: float) -> None:
+        try:
+            outcome[fut_result()].append(spec.folder)
+        except DlmkitError as e:
+            outcome["failed"].append(f"{spec.folder}: {e}")
+        except Exception as e:  # a worker's crash is this run's failure, not the sweep's
+            outcome["failed"].append(f"{spec.folder}: {type(e).__name__}: {e}")
+        durations.append(time.time() - began)
+
+    if jobs == 1 or len(todo) <= 1:
+        for spec in todo:
+            report(line(1))
+            began = time.time()
+            record(spec, lambda spec=spec: run_one(spec), began)
+        report(line(0) + f" ({(time.time() - start) / 60:.1f} min)")
+        return outcome
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")  # no torch or pymunk state forked into workers
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        pending: dict[Future, tuple[RunSpec, float]] = {}
+        queue = list(todo)
+        while queue or pending:
+            while queue and len(pending) < jobs:
+                spec = queue.pop(0)
+                pending[pool.submit(run_one, spec)] = (spec, time.time())
+            report(line(len(pending)))
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                spec, began = pending.pop(fut)
+                record(spec, fut.result, began)
+    report(line(0) + f" ({(time.time() - start) / 60:.1f} min)")
+    return outcome

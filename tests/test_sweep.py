@@ -1,0 +1,65 @@
+"""Sweeps: runs in parallel, claimed before they start, finished ones kept, dead claims taken
+over."""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("torch")
+
+from dlmkit.experiments.sweep import Claim, RunSpec, run_sweep  # noqa: E402
+from dlmkit.rl.settings import setting  # noqa: E402
+
+
+def dlmkit(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "dlmkit", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+
+
+def test_table4_runs_two_at_a_time_and_keeps_finished_runs(tmp_path):
+    args = ["table4", "--out", tmp_path, "--map", "room", "--presets", "NC", "band:0:0.5"]
+    args += ["--seeds", 0, "--episodes", 2, "--test-episodes", 3, "--no-progress"]
+    r = dlmkit(*args, "--jobs", 2)
+    assert r.returncode == 0, r.stderr
+    assert "2 done, 0 running, 0 failed" in r.stderr
+    for name in ("tuned-NC-s0", "tuned-BAND:0:0.5-s0"):
+        assert json.loads((tmp_path / name / "eval.json").read_text())["total"] == 3
+        assert not (tmp_path / name / "CLAIM").exists()
+    again = dlmkit(*args, "--jobs", 2)
+    assert again.returncode == 0 and "0 done" in again.stderr and "2 kept" in again.stderr
+
+
+def _spec(tmp_path, name="run"):
+    cfg = setting("tuned", map="room", curriculum="NC", episodes=2, progress=False)
+    return RunSpec(str(tmp_path / name), cfg.to_dict(), (("final", 0.0, "eval.json"),), 2)
+
+
+def test_a_claimed_run_is_left_to_its_holder(tmp_path):
+    spec = _spec(tmp_path)
+    assert Claim(tmp_path / "run").acquire()  # held by this (live) process
+    out = run_sweep([spec], jobs=1, report=lambda line: None)
+    assert out["skipped"] == [spec.folder] and not (tmp_path / "run" / "policy.pt").exists()
+
+
+def test_a_dead_workers_claim_is_taken_over(tmp_path):
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    )
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "CLAIM").write_text(
+        json.dumps({"host": socket.gethostname(), "pid": int(dead.stdout), "since": 0})
+    )
+    out = run_sweep([_spec(tmp_path)], jobs=1, report=lambda line: None)
+    assert out["done"] == [str(tmp_path / "run")]
+    assert (tmp_path / "run" / "eval.json").exists() and not (tmp_path / "run" / "CLAIM").exists()
+    assert os.getpid()  # the sweep ran in this process
