@@ -1,0 +1,39 @@
+"""Every program under examples/ runs with --smoke and does what it says."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from .conftest import ROOT
+
+pytest.importorskip("gymnasium")
+
+
+def run(script, *args, cwd=ROOT):
+    return subprocess.run(
+        [sys.executable, str(ROOT / "examples" / script), "--smoke", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=600,
+    )
+
+
+def test_own_loop_drives_a_curriculum_with_real_env_steps():
+    r = run("own_loop.py")
+    assert r.returncode == 0, r.stderr
+    lines = [line for line in r.stdout.splitlines() if line.startswith("episode ")]
+    assert len(lines) == 3 and all("band [0.00, 0.50)" in line for line in lines)
+    assert "AdaptiveCurriculum" in r.stdout and "episode=3" in r.stdout
+
+
+def test_train_pusher_trains_tests_plots_and_renders(tmp_path):
+    pytest.importorskip("torch")
+    r = run("train_pusher.py", "--out", tmp_path / "run")
+    assert r.returncode == 0, r.stderr
+    for name in ("policy.pt", "eval.json", "curves.png", "episode.gif"):
+        assert (tmp_path / "run" / name).stat().st_size > 0
+    assert "test success" in r.stdout
