@@ -35,10 +35,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--setting",
-        default="paper",
+        default="tuned",
         choices=tuple(SETTINGS),
-        help="named settings to start from: the paper's values, or the tuned ones "
-        "(see docs/train.md)",
+        help="named settings to start from: tuned (default; one action per second, learns "
+        "the warehouse in about 6 min on one core) or paper (the paper's values literally: "
+        "0.1 s per action, about 1.5 h per 1000 episodes here, and little learnt in 500); "
+        "see docs/train.md",
     )
     add_config_arguments(p)
     return p
@@ -65,6 +67,19 @@ def run(args: argparse.Namespace) -> int:
         )
     else:
         config = config_from_args(args)
+        from ..rl.schedule import make_curriculum
+        from ..rl.starts import load_task_map
+
+        # a bad curriculum or map gives its one line here, before anything is printed or written
+        make_curriculum(config)
+        load_task_map(config)
+        print(
+            f"dlmkit train: setting {config.setting} ({config.control_period:g} s per action, "
+            f"{config.max_steps} steps per episode, reward {config.reward}, observation "
+            f"{config.observation}), curriculum {config.curriculum}, seed {config.seed}",
+            file=sys.stderr,
+            flush=True,
+        )
         result = train(config, args.out)
     state = "finished" if result.finished else "stopped"
     print(

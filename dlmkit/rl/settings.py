@@ -90,8 +90,9 @@ SETTINGS: dict[str, dict[str, Any]] = {
 }
 
 
-def setting(name: str, **overrides: Any) -> DQNConfig:
-    """The named setting, with some fields changed.
+def setting(name: str = "tuned", **overrides: Any) -> DQNConfig:
+    """The named setting (``tuned`` when none is named: the one that learns in minutes; ``paper``
+    is the paper's values literally), with some fields changed.
 
     Raises
     ------
@@ -139,5 +140,5 @@ def config_from_args(args: argparse.Namespace, base: DQNConfig | None = None) ->
     """The config given by ``--setting`` (or ``base``) and the ``--field`` options that were set."""
     changes = config_changes(args)
     if base is None:
-        return setting(getattr(args, "setting", "paper") or "paper", **changes)
+        return setting(getattr(args, "setting", "tuned") or "tuned", **changes)
     return base.replace(**changes)
