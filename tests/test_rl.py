@@ -556,6 +556,10 @@ def test_train_eval_plot_commands(tmp_path, capsys):
     ]
     assert main(args) == 0
     assert (out / "policy.pt").exists() and len(read_log(out / "log.csv")) == 2
+    # no --setting: the tuned one, and the run's first line says so
+    first = capsys.readouterr().err.strip().splitlines()[0]
+    assert first.startswith("dlmkit train: setting tuned (1 s per action")
+    assert json.loads((out / "config.json").read_text())["setting"] == "tuned"
     assert main(["train", "--resume", str(out), "--episodes", "3", "--no-progress"]) == 0
     assert len(read_log(out / "log.csv")) == 3
     assert main(["eval", str(out), "--episodes", "3", "--json"]) == 0
