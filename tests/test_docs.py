@@ -1,0 +1,29 @@
+"""Every python block of README.md and docs/*.md runs as written, the blocks of one file in
+order in one namespace, from a scratch folder that sees the repository's examples/."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from .conftest import ROOT
+
+FILES = ["README.md"] + sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md"))
+
+
+def blocks(name: str) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", (ROOT / name).read_text(), flags=re.S)
+
+
+@pytest.mark.parametrize("name", [f for f in FILES if blocks(f)])
+def test_python_blocks_run(name, tmp_path, monkeypatch):
+    if any("dlmkit.rl" in b for b in blocks(name)):
+        pytest.importorskip("torch")
+    if any("gym" in b for b in blocks(name)):
+        pytest.importorskip("gymnasium")
+    (tmp_path / "examples").symlink_to(ROOT / "examples")
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {"__name__": "docs"}
+    for k, block in enumerate(blocks(name)):
+        exec(compile(block, f"{name} (python block {k + 1})", "exec"), namespace)
