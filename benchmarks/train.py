@@ -144,8 +144,10 @@ def throughput(steps: int, repeats: int) -> list[dict]:
                     [sys.executable, __file__, "--_child", who, str(k), str(n)],
                     capture_output=True,
                     text=True,
-                    check=True,
                 )
+                if out.returncode != 0:  # say why, not only that the child failed
+                    tail = (out.stderr.strip().splitlines() or ["no output"])[-1]
+                    sys.exit(f"benchmarks/train.py: the {who} measurement failed: {tail}")
                 runs[who].append(json.loads(out.stdout.strip().splitlines()[-1]))
         row = {"train_every": k}
         for who, rs in runs.items():
@@ -202,6 +204,13 @@ def main() -> None:
         else:
             print(json.dumps(measure_ours(k, n, cache=who == "dlmkit")))
         return
+    import importlib.util
+
+    if importlib.util.find_spec("stable_baselines3") is None:
+        sys.exit(
+            "benchmarks/train.py measures beside Stable-Baselines3, which is not installed: "
+            'pip install -e ".[rl,bench]"'
+        )
     print(
         f"# {a.steps} / {4 * a.steps} env steps per measurement, {a.repeats} repeats, "
         "1 torch thread, medians"
