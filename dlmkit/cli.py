@@ -46,7 +46,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"dlmkit {args.command}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"dlmkit {args.command}: interrupted", file=sys.stderr)
+        kept = {
+            "train": "; the last checkpoint is kept: dlmkit train --resume RUN_DIR goes on",
+            "table4": "; finished runs are kept: the same command goes on with the rest",
+        }
+        print(f"dlmkit {args.command}: interrupted{kept.get(args.command, '')}", file=sys.stderr)
         return 130
 
 

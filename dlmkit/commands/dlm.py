@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 from ..errors import ConfigError
+from . import HelpFormatter
 
 HELP = "build the difficulty level map of a map file and write images and arrays"
 
@@ -16,7 +17,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "dlm",
         help=HELP,
         description=HELP.capitalize() + ".",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
         epilog="With no output option, writes NAME_dlm.png, NAME_dlm_color.png and NAME_dlm.npz "
         "in the current directory. Example: dlmkit dlm examples/maps/warehouse.yaml "
         "-o warehouse.png --color warehouse_color.png",

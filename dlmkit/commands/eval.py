@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from . import HelpFormatter
+
 __all__ = ["add_parser", "run"]
 
 HELP = "test a trained policy: successes / total with a 95%% interval, travelled distances"
@@ -17,7 +19,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         help=HELP,
         description=HELP.capitalize().replace("%%", "%") + ". Writes "
         "eval.json into each run directory.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
         epilog="Example: dlmkit eval runs/pp1-s0 runs/nc-s0 --episodes 200 --json",
     )
     p.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run directories of dlmkit train")

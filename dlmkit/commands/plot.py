@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from . import HelpFormatter
+
 __all__ = ["add_parser", "run"]
 
 HELP = "plot reward and success curves of training runs as PNG"
@@ -16,7 +18,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "plot",
         help=HELP,
         description=HELP.capitalize() + " (the style of the paper's Fig. 6).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
         epilog="Example: dlmkit plot runs/table4/tuned-* --group -o docs/img/curves.png",
     )
     p.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run directories of dlmkit train")

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..choices import ROBOT_SIDES
 from ..errors import CheckpointError, ConfigError
+from . import HelpFormatter
 
 __all__ = ["add_parser", "run", "load_policy", "load_trained"]
 
@@ -21,7 +22,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "render",
         help=HELP,
         description=HELP.capitalize() + ". Needs the RL extra: pip install 'dlmkit[rl]'.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
         epilog="Example: dlmkit render examples/maps/warehouse.yaml --policy push --seed 3 "
         "-o push.gif",
     )

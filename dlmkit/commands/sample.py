@@ -16,6 +16,7 @@ import numpy as np
 from ..choices import BAND_MODES, ROBOT_SIDES
 from ..errors import ConfigError
 from ..io import atomic_path
+from . import HelpFormatter
 from .dlm import add_map_overrides
 
 __all__ = ["add_parser", "run", "write_csv", "plot_poses"]
@@ -28,7 +29,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "sample",
         help=HELP,
         description=HELP.capitalize() + ".",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
         epilog="Example: dlmkit sample examples/maps/warehouse.yaml --band 0 0.5 -n 1000 "
         "-o poses.csv --plot poses.png. Without -o the CSV goes to stdout.",
     )

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
+from . import HelpFormatter
 
 __all__ = ["add_parser", "run", "collect"]
 
@@ -28,7 +29,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "once, each claimed before it starts (two sweeps over one OUT never train a run twice); "
         "finished runs are kept, unfinished ones resumed, so the command can be re-run after "
         "an interruption. Writes OUT/table.md, table.csv and table.json.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
         epilog="Example: dlmkit table4 --presets NC PP1 --seeds 0 1 2 --setting tuned "
         "--out runs/table4",
     )
@@ -40,7 +41,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         metavar="NAME",
         help="curriculum presets (ALL: NC, the 24 manual ones, PP1, PP2)",
     )
-    p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], metavar="S")
+    p.add_argument(
+        "--seeds", nargs="+", type=int, default=[0, 1, 2], metavar="S", help="seeds of every preset"
+    )
     p.add_argument("--setting", default="tuned", choices=tuple(SETTINGS))
     p.add_argument(
         "--test-episodes", type=int, default=200, help="test episodes per run (paper: 200)"

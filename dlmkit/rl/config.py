@@ -72,8 +72,8 @@ class DQNConfig:
     )
     map: str | None = _f(
         None,
-        "map YAML, or a built-in map: warehouse (the paper's, also "
-        "None) or room (4 x 3 m, for quick probes)",
+        "map YAML, or a built-in map: warehouse (the paper's; the default) or room (4 x 3 m, "
+        "for quick probes)",
     )
     curriculum: str = _f(
         "PP1",
