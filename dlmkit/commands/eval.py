@@ -87,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
             print(json.dumps(res))
         else:
             print(
-                f"{path}: {res['successes']}/{res['total']} = {res['success_rate']:.3f} "
+                f"{path} ({res['policy']} policy): {res['successes']}/{res['total']} = "
+                f"{res['success_rate']:.3f} "
                 f"[95% {res['ci_low']:.3f}, {res['ci_high']:.3f}]; mean travel robot "
                 f"{res['robot_travel']:.2f} m, object {res['object_travel']:.2f} m"
             )
