@@ -8,9 +8,6 @@ CLI's ``--help`` load no geometry or collision library.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
 from .errors import (
     CheckpointError,
     ConfigError,
@@ -20,6 +17,7 @@ from .errors import (
     PlanningError,
     SamplingError,
 )
+from .lazy import attach
 
 __version__ = "0.1.0"
 
@@ -58,11 +56,4 @@ _WHERE = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = attach(__name__, _WHERE, __all__)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -10,6 +12,17 @@ from dlmkit.maps import load_map, map_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 WAREHOUSE = ROOT / "examples" / "maps" / "warehouse.yaml"  # a link to dlmkit/data/warehouse.yaml
+
+
+def run_cli(*args, cwd=None, timeout: float = 300) -> subprocess.CompletedProcess:
+    """``python -m dlmkit ARGS`` in a fresh process, its output captured."""
+    return subprocess.run(
+        [sys.executable, "-m", "dlmkit", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+    )
 
 
 @pytest.fixture(scope="session")

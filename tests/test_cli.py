@@ -2,24 +2,13 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 import yaml
 
-from .conftest import WAREHOUSE, polygon_map_dict
+from .conftest import WAREHOUSE, polygon_map_dict, run_cli
 
-
-def dlmkit(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "dlmkit", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=120,
-    )
+dlmkit = run_cli
 
 
 def test_help_lists_commands_and_options():

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import math
 import re
-import subprocess
-import sys
 
 import pytest
 
@@ -15,6 +13,8 @@ from dlmkit.curriculum import FixedBand, preset
 from dlmkit.errors import ConfigError
 from dlmkit.rl.schedule import episode_budget, make_curriculum
 from dlmkit.rl.settings import setting
+
+from .conftest import run_cli as dlmkit
 
 
 @pytest.mark.parametrize("name", ["NC", "UU1", "CCD2", "PP1", "PP2Q", "GS", "band:0:0.5"])
@@ -80,15 +80,6 @@ def test_the_config_is_frozen():
     with pytest.raises(AttributeError):
         cfg.gamma = 0.5  # type: ignore[misc]
     assert cfg.replace(gamma=0.5).gamma == 0.5 and cfg.gamma == 0.999
-
-
-def dlmkit(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "dlmkit", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
 
 
 @pytest.mark.parametrize(

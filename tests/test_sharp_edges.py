@@ -3,24 +3,14 @@ reused with other settings, and tracebacks where one line was due."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
 
-from .conftest import ROOT
+from .conftest import ROOT, run_cli
 
 HALL = ROOT / "examples" / "maps" / "hall.yaml"
 
 
-def dlmkit(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "dlmkit", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=300,
-    )
+dlmkit = run_cli
 
 
 def one_line(r, *needles):

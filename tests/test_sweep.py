@@ -16,14 +16,7 @@ pytest.importorskip("torch")
 from dlmkit.experiments.sweep import Claim, RunSpec, run_sweep  # noqa: E402
 from dlmkit.rl.settings import setting  # noqa: E402
 
-
-def dlmkit(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "dlmkit", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+from .conftest import run_cli as dlmkit  # noqa: E402
 
 
 def test_table4_runs_two_at_a_time_and_keeps_finished_runs(tmp_path):

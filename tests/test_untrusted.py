@@ -6,25 +6,17 @@ from __future__ import annotations
 
 import os
 import struct
-import subprocess
-import sys
 import time
 import zlib
 
 import pytest
 
-from .conftest import ROOT
+from .conftest import ROOT, run_cli
 
 
 def dlmkit(*args, cwd=None, timeout=60):
     start = time.perf_counter()
-    r = subprocess.run(
-        [sys.executable, "-m", "dlmkit", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=timeout,
-    )
+    r = run_cli(*args, cwd=cwd, timeout=timeout)
     return r, time.perf_counter() - start
 
 

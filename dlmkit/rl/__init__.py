@@ -10,8 +10,7 @@ never imports torch.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from ..lazy import attach
 
 __all__ = [
     "DQNConfig",
@@ -50,11 +49,4 @@ _WHERE = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = attach(__name__, _WHERE, __all__)
