@@ -56,3 +56,16 @@ def test_a_dead_workers_claim_is_taken_over(tmp_path):
     assert out["done"] == [str(tmp_path / "run")]
     assert (tmp_path / "run" / "eval.json").exists() and not (tmp_path / "run" / "CLAIM").exists()
     assert os.getpid()  # the sweep ran in this process
+
+
+def test_table4_sweeps_a_grid_of_overrides(tmp_path):
+    args = ["table4", "--out", tmp_path, "--map", "room", "--presets", "NC", "--seeds", 0]
+    args += ["--episodes", 2, "--test-episodes", 2, "--no-progress", "--jobs", 1]
+    r = dlmkit(*args, "--reward", "euclidean", "sparse", "--gamma", "0.9")
+    assert r.returncode == 0, r.stderr
+    for reward in ("euclidean", "sparse"):
+        run = tmp_path / f"tuned-NC-s0-reward-{reward}"
+        saved = json.loads((run / "config.json").read_text())
+        assert saved["reward"] == reward and saved["gamma"] == 0.9
+    table = (tmp_path / "table.md").read_text()
+    assert "| NC reward=euclidean |" in table and "| NC reward=sparse |" in table

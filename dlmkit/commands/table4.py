@@ -79,12 +79,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
         metavar="N",
         help="runs trained at once, one core each (default: the cores of this machine)",
     )
-    add_config_arguments(p, skip=("setting", "curriculum", "seed"))
+    add_config_arguments(p, skip=("setting", "curriculum", "seed"), grid=True)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     from ..curriculum import preset_names
+    from ..rl.settings import config_changes
 
     names = [n.upper() for n in args.presets]
     if names == ["ALL"]:
@@ -106,41 +107,42 @@ def run(args: argparse.Namespace) -> int:
         import signal
 
         from ..experiments.sweep import RunSpec, run_sweep
-        from ..rl.settings import config_changes, setting
+        from ..rl.settings import setting
 
         signal.signal(signal.SIGTERM, _raise_interrupt)
-        changes = config_changes(args)
         specs = []
-        for name in names:
-            for seed in args.seeds:
-                d = out / f"{args.setting}-{name}-s{seed}"
-                wanted = setting(args.setting, curriculum=name, seed=seed, **changes)
-                _check_same_run(d, wanted)
-                if args.best and not wanted.eval_every:
-                    raise ConfigError(
-                        "--best: the runs keep no best policy without --eval-every N; add it "
-                        "or drop --best"
+        for variant, changes in _variants(config_changes(args)):
+            for name in names:
+                for seed in args.seeds:
+                    d = out / _folder(args.setting, name, seed, variant)
+                    wanted = setting(args.setting, curriculum=name, seed=seed, **changes)
+                    _check_same_run(d, wanted)
+                    if args.best and not wanted.eval_every:
+                        raise ConfigError(
+                            "--best: the runs keep no best policy without --eval-every N; add it "
+                            "or drop --best"
+                        )
+                    tests = tuple(_tests(args))
+                    redo = tuple(f for _, _, f in tests if (d / f).exists() and _stale(d / f, args))
+                    specs.append(
+                        RunSpec(
+                            str(d),
+                            wanted.to_dict(),
+                            tests,
+                            test_episodes=args.test_episodes,
+                            test_seed=args.test_seed,
+                            redo=redo,
+                        )
                     )
-                tests = tuple(_tests(args))
-                redo = tuple(f for _, _, f in tests if (d / f).exists() and _stale(d / f, args))
-                specs.append(
-                    RunSpec(
-                        str(d),
-                        wanted.to_dict(),
-                        tests,
-                        test_episodes=args.test_episodes,
-                        test_seed=args.test_seed,
-                        redo=redo,
-                    )
-                )
         outcome = run_sweep(specs, args.jobs)
         for line in outcome["failed"]:
             print(f"table4: failed: {line}", file=sys.stderr)
         for folder in outcome["skipped"]:
             print(f"table4: {folder} is held by another sweep; not tabulated", file=sys.stderr)
     rows = []
-    for _, _, file in _tests(args):
-        rows += collect(out, names, args.seeds, args.setting, file=file)
+    for variant, _ in _variants(config_changes(args)):
+        for _, _, file in _tests(args):
+            rows += collect(out, names, args.seeds, args.setting, file=file, variant=variant)
     _write(out, rows)
     print((out / "table.md").read_text())
     return 1 if not args.collect and outcome["failed"] else 0
@@ -162,8 +164,45 @@ def _stale(f: Path, args: argparse.Namespace) -> bool:
     return saved.get("total") != args.test_episodes or saved.get("test_seed") != args.test_seed
 
 
+def _variants(changes: dict[str, Any]) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """(what varies, all the changes) for each combination of the fields given several values
+    (``--reward euclidean geodesic``); one combination, with nothing varying, when none is."""
+    import itertools
+
+    fixed = {k: v for k, v in changes.items() if not (isinstance(v, list) and len(v) > 1)}
+    fixed = {k: (v[0] if isinstance(v, list) and _scalar(k) else v) for k, v in fixed.items()}
+    grid = {k: v for k, v in changes.items() if k not in fixed}
+    out = []
+    for combo in itertools.product(*grid.values()):
+        variant = dict(zip(grid, combo, strict=True))
+        out.append((variant, {**fixed, **variant}))
+    return out
+
+
+def _scalar(name: str) -> bool:
+    """Whether a config field holds one value (its grid flag takes a list of them)."""
+    import dataclasses
+    import typing
+
+    from ..rl.config import DQNConfig, field_type
+
+    f = {f.name: f for f in dataclasses.fields(DQNConfig)}[name]
+    return typing.get_origin(field_type(f)[0]) is not tuple
+
+
+def _folder(setting: str, name: str, seed: int, variant: dict[str, Any]) -> str:
+    """``SETTING-PRESET-sSEED``, then ``-field-value`` for each field the sweep varies."""
+    extra = "".join(f"-{k.replace('_', '-')}-{v}" for k, v in variant.items())
+    return f"{setting}-{name}-s{seed}{extra}"
+
+
 def collect(
-    out: Path, names: list[str], seeds: list[int], setting: str, file: str = "eval.json"
+    out: Path,
+    names: list[str],
+    seeds: list[int],
+    setting: str,
+    file: str = "eval.json",
+    variant: dict[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Per preset: every seed's test result and their aggregate (mean of the per-seed rates
     with a t interval over seeds, and the pooled successes with a Wilson interval)."""
@@ -173,7 +212,7 @@ def collect(
     for name in names:
         runs = []
         for seed in seeds:
-            f = out / f"{setting}-{name}-s{seed}" / file
+            f = out / _folder(setting, name, seed, variant or {}) / file
             if f.exists():
                 runs.append(_read_result(f))
         if not runs:
@@ -185,7 +224,8 @@ def collect(
         lo, hi = wilson_interval(s, n)
         rows.append(
             {
-                "preset": name if file == "eval.json" else f"{name}/{file[:-10]}",
+                "preset": (name if file == "eval.json" else f"{name}/{file[:-10]}")
+                + "".join(f" {k}={v}" for k, v in (variant or {}).items()),
                 "setting": setting,
                 "seeds": [r["seed"] for r in runs],
                 "per_seed": [f"{r['successes']}/{r['total']}" for r in runs],

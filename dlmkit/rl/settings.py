@@ -109,10 +109,11 @@ def setting(name: str = "tuned", **overrides: Any) -> DQNConfig:
 
 
 def add_config_arguments(
-    parser: argparse.ArgumentParser, skip: Sequence[str] = ("setting",)
+    parser: argparse.ArgumentParser, skip: Sequence[str] = ("setting",), *, grid: bool = False
 ) -> None:
     """One ``--field-name`` option per :class:`DQNConfig` field (default: unset, so that the
-    named setting's value holds)."""
+    named setting's value holds). With ``grid``, a number or name field takes several values
+    (``--reward euclidean geodesic``): a sweep runs each of them."""
     group = parser.add_argument_group("DQN settings (default: the chosen --setting's value)")
     for f in fields(DQNConfig):
         if f.name in skip:
@@ -124,6 +125,8 @@ def add_config_arguments(
             kwargs = {"action": argparse.BooleanOptionalAction}
         elif typing.get_origin(t) is tuple:
             kwargs = {"nargs": "+", "metavar": "N"}
+        elif grid:
+            kwargs = {"nargs": "+", "metavar": f.name.upper()}
         default = SETTINGS["paper"].get(f.name, f.default)
         tuned = SETTINGS["tuned"].get(f.name, default)
         shown = f"paper {default!r}" + (f", tuned {tuned!r}" if tuned != default else "")
