@@ -1,0 +1,104 @@
+"""Stable-Baselines3 on dlmkit's pusher, with a DLM curriculum living in the main process.
+
+The envs run in subprocesses (``SubprocVecEnv``); each is wrapped in ``CurriculumWrapper``, which
+draws every episode's start from the curriculum's band (autoresets included). The curriculum
+itself stays here in a ``CurriculumHub``: the workers report outcomes through shared memory and
+a callback syncs the hub after every step. The trained policy is then tested with dlmkit's own
+test (the paper's: 200 starts anywhere on the map), so the number compares with ``dlmkit eval``.
+
+    pip install -e ".[rl,sb3]"
+    python examples/sb3_curriculum.py                 # PPO, 1000+ episodes, minutes
+    python examples/sb3_curriculum.py --smoke         # a few hundred steps, seconds
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import SubprocVecEnv
+
+from dlmkit.curriculum import preset
+from dlmkit.envs import PusherEnv
+from dlmkit.envs.curriculum import CurriculumHub, CurriculumWrapper
+from dlmkit.rl.config import env_kwargs
+from dlmkit.rl.evaluation import run_episodes
+from dlmkit.rl.settings import setting
+from dlmkit.rl.starts import PusherTask
+
+
+class HubSync(BaseCallback):
+    """Feed the workers' outcomes to the curriculum after every step; stop when it is done."""
+
+    def __init__(self, hub: CurriculumHub):
+        super().__init__()
+        self.hub = hub
+
+    def _on_step(self) -> bool:
+        self.hub.sync()
+        return not self.hub.curriculum.done
+
+
+class Greedy(torch.nn.Module):
+    """An SB3 model as the scores dlmkit's test takes the argmax of."""
+
+    def __init__(self, model, n_actions: int):
+        super().__init__()
+        self.model, self.n = model, n_actions
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        a, _ = self.model.predict(x.numpy(), deterministic=True)
+        return torch.nn.functional.one_hot(torch.as_tensor(a), self.n).float()
+
+
+def make_env(task: PusherTask, client, kwargs: dict, robot: dict):
+    def thunk():
+        return CurriculumWrapper(
+            PusherEnv(task.map, dlm=task.dlm, **kwargs), task.sampler, client, robot_options=robot
+        )
+
+    return thunk
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--map", default=None, help="map YAML (default: the paper's warehouse)")
+    ap.add_argument("--curriculum", default="NC", help="a dlmkit preset: NC, PP1, GS, ...")
+    ap.add_argument("--episodes", type=int, default=1000, help="the curriculum's budget")
+    ap.add_argument("--envs", type=int, default=2, help="subprocess envs")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--smoke", action="store_true", help="a few hundred steps, for the tests")
+    args = ap.parse_args(argv)
+    episodes = 4 if args.smoke else args.episodes
+
+    # the env settings of dlmkit's tuned DQN runs (one action per second, 100 steps), so that
+    # both learners face the same task and the same test
+    config = setting("tuned", map=args.map, curriculum=args.curriculum, seed=args.seed)
+    task = PusherTask(config)
+    kwargs = env_kwargs(config)
+    robot = {"distance": config.robot_distance, "side": config.robot_side}
+    curriculum = preset(args.curriculum, episodes=episodes)
+    hub = CurriculumHub(curriculum, args.envs)
+    envs = SubprocVecEnv([make_env(task, hub.client(i), kwargs, robot) for i in range(args.envs)])
+    envs.seed(args.seed)
+
+    model = PPO("MlpPolicy", envs, seed=args.seed, verbose=0, n_steps=64 if args.smoke else 1024)
+    model.learn(total_timesteps=256 if args.smoke else 10**7, callback=HubSync(hub))
+    print(f"trained {model.num_timesteps} steps, {curriculum.episode} episodes ({curriculum!r})")
+    envs.close()
+    hub.close()
+
+    env = task.env_factory(config, 0)
+    res = run_episodes(
+        Greedy(model, int(env.action_space.n)), env, task, 5 if args.smoke else 200, seed=12345
+    )
+    print(
+        f"test success {res['successes']}/{res['total']} = {res['success_rate']:.3f} "
+        f"[95 % {res['ci_low']:.3f}, {res['ci_high']:.3f}]"
+    )
+
+
+if __name__ == "__main__":
+    main()
