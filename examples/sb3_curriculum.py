@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 
 import torch
-from stable_baselines3 import PPO
+from stable_baselines3 import DQN, PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import SubprocVecEnv
 
@@ -69,6 +69,12 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--episodes", type=int, default=1000, help="the curriculum's budget")
     ap.add_argument("--envs", type=int, default=2, help="subprocess envs")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--algo",
+        choices=("ppo", "dqn"),
+        default="ppo",
+        help="PPO with SB3's defaults, or DQN with dlmkit's tuned values where SB3 has them",
+    )
     ap.add_argument("--smoke", action="store_true", help="a few hundred steps, for the tests")
     args = ap.parse_args(argv)
     episodes = 4 if args.smoke else args.episodes
@@ -84,8 +90,26 @@ def main(argv: list[str] | None = None) -> None:
     envs = SubprocVecEnv([make_env(task, hub.client(i), kwargs, robot) for i in range(args.envs)])
     envs.seed(args.seed)
 
-    model = PPO("MlpPolicy", envs, seed=args.seed, verbose=0, n_steps=64 if args.smoke else 1024)
-    model.learn(total_timesteps=256 if args.smoke else 10**7, callback=HubSync(hub))
+    budget = 256 if args.smoke else 100 * episodes  # at most 100 steps per episode
+    if args.algo == "ppo":
+        model = PPO("MlpPolicy", envs, seed=args.seed, n_steps=64 if args.smoke else 1024)
+    else:
+        model = DQN(
+            "MlpPolicy",
+            envs,
+            seed=args.seed,
+            policy_kwargs={"net_arch": list(config.hidden)},
+            learning_rate=config.lr,
+            gamma=config.gamma,
+            batch_size=64 if args.smoke else config.batch_size,
+            buffer_size=10**6,
+            learning_starts=64 if args.smoke else config.learning_starts,
+            target_update_interval=config.target_period,
+            exploration_fraction=0.25,  # 1.0 -> 0.1 over the first quarter of the budget
+            exploration_final_eps=config.epsilon[1],
+            max_grad_norm=config.grad_clip or 10.0,
+        )
+    model.learn(total_timesteps=budget, callback=HubSync(hub))
     print(f"trained {model.num_timesteps} steps, {curriculum.episode} episodes ({curriculum!r})")
     envs.close()
     hub.close()
