@@ -134,3 +134,23 @@ def test_goal_the_footprint_cannot_reach():
         distance_field("fmm", m, _cspace(m, 0.05))
     with pytest.raises(ConfigError, match="unknown planner 'astar'.*grid, fmm"):
         distance_field("astar", m, _cspace(m, 0.05))
+
+
+def test_fmm_without_scikit_fmm_says_what_to_install(monkeypatch):
+    import dlmkit.planners.fmm as fmm
+    from dlmkit.dlm import build_dlm
+    from dlmkit.errors import PlanningError
+    from dlmkit.maps import map_from_dict
+
+    monkeypatch.setattr(fmm, "skfmm", None)
+    m = map_from_dict(
+        {
+            "resolution": 0.5,
+            "boundary": {"rect": [0, 0, 4, 4]},
+            "goal": [3, 2],
+            "object": {"radius": 0.2},
+        }
+    )
+    with pytest.raises(PlanningError, match="pip install scikit-fmm.*C\\+\\+ compiler"):
+        build_dlm(m)
+    assert build_dlm(m, planner="grid").valid.any()

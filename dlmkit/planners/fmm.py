@@ -12,7 +12,11 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-import skfmm
+
+try:
+    import skfmm
+except ImportError:  # e.g. a failed source build: it has no wheel for some platforms
+    skfmm = None
 
 from ..cspace import CSpace, build_cspace
 from ..errors import ConfigError
@@ -57,6 +61,14 @@ def _march(m: Map, grid: Grid, free: np.ndarray, order: int, seed_radius: float)
     xs, ys = grid.centers()
     r0 = seed_radius * grid.resolution
     phi = np.hypot(xs[None, :] - m.goal[0], ys[:, None] - m.goal[1]) - r0
+    if skfmm is None:
+        from ..errors import PlanningError
+
+        raise PlanningError(
+            "planner fmm needs scikit-fmm, which is not installed: pip install scikit-fmm (where "
+            "no wheel exists pip compiles it and needs a C++ compiler, e.g. apt install g++); "
+            "or use --planner grid or exact"
+        )
     d = skfmm.distance(np.ma.MaskedArray(phi, ~region), dx=grid.resolution, order=order)
     out = np.where(region, np.ma.filled(d, np.nan) + r0, np.nan)
     inner = region & (phi < 0)  # inside the seed circle the straight line is the geodesic
