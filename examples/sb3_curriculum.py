@@ -69,6 +69,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--episodes", type=int, default=1000, help="the curriculum's budget")
     ap.add_argument("--envs", type=int, default=2, help="subprocess envs")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--reward", default=None, help="euclidean, geodesic, sparse (default: tuned's)")
+    ap.add_argument("--observation", default=None, help="paper, pose, geodesic (default: tuned's)")
     ap.add_argument(
         "--algo",
         choices=("ppo", "dqn"),
@@ -81,7 +83,8 @@ def main(argv: list[str] | None = None) -> None:
 
     # the env settings of dlmkit's tuned DQN runs (one action per second, 100 steps), so that
     # both learners face the same task and the same test
-    config = setting("tuned", map=args.map, curriculum=args.curriculum, seed=args.seed)
+    chosen = {k: v for k in ("reward", "observation") if (v := getattr(args, k)) is not None}
+    config = setting("tuned", map=args.map, curriculum=args.curriculum, seed=args.seed, **chosen)
     task = PusherTask(config)
     kwargs = env_kwargs(config)
     robot = {"distance": config.robot_distance, "side": config.robot_side}
