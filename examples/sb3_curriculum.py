@@ -7,8 +7,13 @@ a callback syncs the hub after every step. The trained policy is then tested wit
 test (the paper's: 200 starts anywhere on the map), so the number compares with ``dlmkit eval``.
 
     pip install -e ".[rl,sb3]"
-    python examples/sb3_curriculum.py                 # PPO, 1000+ episodes, minutes
+    python examples/sb3_curriculum.py                 # DQN, 1000 episodes, about 12 min
+    python examples/sb3_curriculum.py --algo ppo      # PPO with SB3's defaults, about 4 min
     python examples/sb3_curriculum.py --smoke         # a few hundred steps, seconds
+
+DQN is the default by measurement: on the warehouse (NC, 1000 episodes, the paper's reward and
+observation) it tested 0.785, level with dlmkit's own DQN, and PPO with SB3's defaults 0.165
+(docs/train.md).
 """
 
 from __future__ import annotations
@@ -73,8 +78,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--observation", default=None, help="paper, pose, geodesic (default: tuned's)")
     ap.add_argument(
         "--algo",
-        choices=("ppo", "dqn"),
-        default="ppo",
+        choices=("dqn", "ppo"),
+        default="dqn",
         help="PPO with SB3's defaults, or DQN with dlmkit's tuned values where SB3 has them",
     )
     ap.add_argument("--smoke", action="store_true", help="a few hundred steps, for the tests")
