@@ -40,8 +40,10 @@ class HubSync(BaseCallback):
     def __init__(self, hub: CurriculumHub):
         super().__init__()
         self.hub = hub
+        self.ended = 0  # episodes that ended in the workers, as SB3 saw them
 
     def _on_step(self) -> bool:
+        self.ended += int(sum(self.locals["dones"]))
         self.hub.sync()
         return not self.hub.curriculum.done
 
@@ -117,8 +119,13 @@ def main(argv: list[str] | None = None) -> None:
             exploration_final_eps=config.epsilon[1],
             max_grad_norm=config.grad_clip or 10.0,
         )
-    model.learn(total_timesteps=budget, callback=HubSync(hub))
+    sync = HubSync(hub)
+    model.learn(total_timesteps=budget, callback=sync)
     print(f"trained {model.num_timesteps} steps, {curriculum.episode} episodes ({curriculum!r})")
+    print(
+        f"episodes ended in the workers: {sync.ended}, outcomes the curriculum got: "
+        f"{curriculum.episode}"
+    )
     envs.close()
     hub.close()
 

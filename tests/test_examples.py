@@ -37,3 +37,12 @@ def test_train_pusher_trains_tests_plots_and_renders(tmp_path):
     for name in ("policy.pt", "eval.json", "curves.png", "episode.gif"):
         assert (tmp_path / "run" / name).stat().st_size > 0
     assert "test success" in r.stdout
+
+
+def test_ros_map_goes_from_a_map_server_map_to_images_starts_and_episodes(tmp_path):
+    r = run("ros_map.py", "--out", tmp_path / "depot")
+    assert r.returncode == 0, r.stderr
+    for suffix in ("_dlm.png", "_dlm_color.png", "_starts.csv", "_episodes.gif"):
+        assert (tmp_path / f"depot{suffix}").stat().st_size > 0
+    rows = (tmp_path / "depot_starts.csv").read_text().splitlines()
+    assert rows[0] == "x,y,yaw" and len(rows) == 21

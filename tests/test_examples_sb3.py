@@ -24,3 +24,5 @@ def test_sb3_with_a_curriculum_in_the_main_process():
     assert r.returncode == 0, r.stderr
     assert "4 episodes (NoCurriculum(episodes=4, episode=4))" in r.stdout  # every outcome seen
     assert "test success" in r.stdout and "/5 = " in r.stdout
+    # every episode that ended in a worker reached the main-process curriculum exactly once
+    assert "episodes ended in the workers: 4, outcomes the curriculum got: 4" in r.stdout
