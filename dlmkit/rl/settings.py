@@ -77,6 +77,16 @@ TUNED_DEVIATIONS: tuple[tuple[str, Any, str], ...] = (
         "epsilon at its end value after half of each unit tested 0.74 against 0.64",
     ),
     (
+        "reward",
+        "geodesic",
+        "path-length shaping: hall 0.39 -> 0.85, warehouse NC 0.80 -> 0.89 (with the observation)",
+    ),
+    (
+        "observation",
+        "geodesic",
+        "path length and direction tell the two sides of a wall apart (measured with the reward)",
+    ),
+    (
         "epsilon_source",
         "curriculum",
         "every preset restarts epsilon per unit or stage, so NC and PP1 explore alike",
