@@ -88,3 +88,28 @@ def test_plot_options_are_checked(tiny_table, tmp_path, args, message):
     run = next(out.glob("tuned-NC-s0"))
     one_line(dlmkit("plot", run, *args, cwd=tmp_path), message)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_stuck_episode_does_not_freeze_the_gif(tmp_path):
+    import imageio.v3 as iio
+    import numpy as np
+
+    from dlmkit.envs.render import write_video
+
+    moving = [np.full((8, 8, 3), k, np.uint8) for k in range(3)]
+    stuck = moving + [moving[-1]] * 40  # the robot stopped: 40 identical frames
+    write_video(stuck, tmp_path / "s.gif", fps=5)
+    meta = iio.immeta(tmp_path / "s.gif", index=2)
+    assert len(iio.imread(tmp_path / "s.gif", index=None)) == 3
+    assert meta["duration"] == 200  # the normal 1 / fps, not 41 frames' worth
+
+
+def test_render_reports_the_frames_it_wrote(tmp_path):
+    pytest.importorskip("pymunk")
+    out = tmp_path / "e.gif"
+    r = dlmkit("render", HALL, "--policy", "push", "--max-steps", 30, "-o", out)
+    assert r.returncode == 0, r.stderr
+    import imageio.v3 as iio
+
+    n = len(iio.imread(out, index=None))
+    assert f"({n} frames," in r.stderr

@@ -167,7 +167,7 @@ def run(args) -> int:
         raise ConfigError(f"output: directory of {args.output!r} does not exist; create it first")
     try:
         from ..envs.pusher import PusherEnv
-        from ..envs.render import record_episode, write_video
+        from ..envs.render import distinct_frames, record_episode, write_video
     except ImportError as e:
         raise ConfigError(
             f"render needs the RL extra ({e.name} is missing); pip install 'dlmkit[rl]'"
@@ -211,7 +211,8 @@ def run(args) -> int:
     write_video(frames, out, fps)
     if not args.quiet:
         print(
-            f"wrote {out} ({len(frames)} frames, {out.stat().st_size / 1024:.0f} KiB)",
+            f"wrote {out} ({len(distinct_frames(frames))} frames, "
+            f"{out.stat().st_size / 1024:.0f} KiB)",
             file=sys.stderr,
         )
     return 0

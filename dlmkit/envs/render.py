@@ -176,6 +176,11 @@ class Renderer:
 def write_video(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: float = 10.0) -> Path:
     """Write RGB frames as an animated GIF (looping) or an MP4, chosen by the file's suffix.
 
+    A run of identical frames (a robot stuck at a wall) is written once, at the normal frame
+    duration: GIF writers merge such runs into one frame shown for their whole length, which
+    would hold a stuck episode's last picture on screen for a minute. :func:`distinct_frames`
+    gives the frames that are written.
+
     Raises
     ------
     ConfigError
@@ -187,6 +192,7 @@ def write_video(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: floa
         raise ConfigError(f"output: {str(p)!r} must end in .gif or .mp4")
     if len(frames) == 0:
         raise ConfigError("output: no frames to write")
+    frames = distinct_frames(frames)
     with atomic_path(p) as tmp:  # complete or absent, never half-written
         if suffix == ".gif":
             import imageio.v3 as iio
@@ -195,6 +201,15 @@ def write_video(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: floa
         else:
             _write_mp4(frames, tmp, fps)
     return p
+
+
+def distinct_frames(frames: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """The frames without those identical to the one before them."""
+    out = [frames[0]]
+    for f in frames[1:]:
+        if not np.array_equal(f, out[-1]):
+            out.append(f)
+    return out
 
 
 def _write_mp4(frames: Sequence[np.ndarray], path: Path, fps: float) -> None:
