@@ -5,13 +5,14 @@ The env is dlmkit's pusher (any Gymnasium env whose reset takes ``object_pose`` 
 own learner would act and learn. Each episode starts in the curriculum's band; its outcome goes
 back to the curriculum, which decides the next band.
 
-    python examples/own_loop.py            # 300 episodes on the warehouse, a minute or two
+    python examples/own_loop.py            # 300 episodes on the warehouse, about 10 s
     python examples/own_loop.py --smoke    # 3 episodes, seconds
 """
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import gymnasium as gym
 
@@ -23,7 +24,9 @@ from dlmkit.envs.render import push_policy
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--map", default="examples/maps/warehouse.yaml")
+    ap.add_argument(
+        "--map", default=str(Path(__file__).resolve().parent / "maps" / "warehouse.yaml")
+    )
     ap.add_argument("--episodes", type=int, default=300)
     ap.add_argument("--smoke", action="store_true", help="3 short episodes, for the tests")
     args = ap.parse_args(argv)
