@@ -16,8 +16,9 @@ gymnasium = pytest.importorskip("gymnasium")
 
 from dlmkit.curriculum import NoCurriculum  # noqa: E402
 from dlmkit.rl.config import DQNConfig  # noqa: E402
-from dlmkit.rl.dqn import DQNAgent, NonFiniteLossError, ReplayBuffer  # noqa: E402
+from dlmkit.rl.dqn import DQNAgent, NonFiniteLossError  # noqa: E402
 from dlmkit.rl.evaluation import run_episodes, wilson_interval  # noqa: E402
+from dlmkit.rl.replay import ReplayBuffer  # noqa: E402
 from dlmkit.rl.settings import setting  # noqa: E402
 from dlmkit.rl.trainer import train  # noqa: E402
 
@@ -230,7 +231,7 @@ def test_task_dlm_uses_the_configs_wall_band():
 @pytest.mark.parametrize("n", [1, 3, 5])
 def test_n_step_transitions_match_a_direct_sum(n):
     """Two episodes (one terminated, one truncated) against sums written out per step."""
-    from dlmkit.rl.dqn import NStepWriter
+    from dlmkit.rl.replay import NStepWriter
 
     gamma = 0.9
     rng = np.random.default_rng(n)

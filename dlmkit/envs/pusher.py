@@ -12,9 +12,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..choices import CONTACT_BODIES, CONTACT_MODES, OBSERVATIONS, REWARDS, ROBOT_SIDES
+from ..choices import OBSERVATIONS
 from ..errors import ConfigError
 from ..maps import WAREHOUSE, Map
+from .arguments import RENDER_MODES, check_arguments
 from .cache import cached_dlm, resolve_map, warehouse_map
 from .observations import features, frame_bounds
 from .physics import PhysicsConfig, PushScene
@@ -215,7 +216,7 @@ class PusherEnv(gym.Env):
       robot placed by the sampler (``robot_side`` replaces ``robot_start``).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
 
     def __init__(
         self,
@@ -248,7 +249,7 @@ class PusherEnv(gym.Env):
         render_background: Any = None,
     ):
         self.map = m = resolve_map(map)
-        _check_arguments(locals())
+        check_arguments(locals())
         self.render_mode = render_mode
         self.observation = observation
         self.control_period = float(control_period)
@@ -265,12 +266,10 @@ class PusherEnv(gym.Env):
             contact_mode=contact_mode,
             discount=None if shaping_discount is None else float(shaping_discount),
         )
-        self.contact_bodies = contact_bodies
-        self._object_contacts_count = contact_bodies == "both"
+        self.contact_bodies, self._object_contacts_count = contact_bodies, contact_bodies == "both"
         self.stall_steps = None if stall_steps is None else int(stall_steps)
         self.stall_distance = float(stall_distance)
-        self.object_start = object_start
-        self.robot_side = robot_side
+        self.object_start, self.robot_side = object_start, robot_side
         self.robot_distance = number_pair(robot_distance, "robot_distance", positive=True)
         self.wall_band = float(wall_band)
         self.physics = physics if physics is not None else PhysicsConfig()
@@ -282,10 +281,8 @@ class PusherEnv(gym.Env):
             robot_side=robot_side,
             robot_distance=self.robot_distance,
         )
-        self.render_size = int(render_size)
-        self.render_background = render_background
+        self.render_size, self.render_background = int(render_size), render_background
         self._renderer = None
-
         self.metadata = {**type(self).metadata, "render_fps": max(1, round(1 / control_period))}
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.path_field = self._path_field()
@@ -297,17 +294,13 @@ class PusherEnv(gym.Env):
             (sv * self.linear_speed, sw * self.angular_speed) for _, sv, sw in ACTIONS
         ]
         self._goal = (float(m.goal[0]), float(m.goal[1]))
-
         self.scene = PushScene(m, self.physics, self.control_period)
-
-        self._state = [0.0] * (3 * self._frame)
-        self._steps = 0
+        self._state = [0.0] * (3 * self._frame)  # episode state: set by reset()
+        self._steps = self._stall_since = 0
         self._d_ro = self._d_og = self._d_rg = self._path_og = 0.0
         self._shaped = (0.0, 0.0)  # (d_ro, d_og) as the reward reads them
         self._robot_travel = self._object_travel = 0.0
-        self._last_r = self._last_o = (0.0, 0.0)
-        self._stall_anchor = (0.0, 0.0)
-        self._stall_since = 0
+        self._last_r = self._last_o = self._stall_anchor = (0.0, 0.0)
 
     def _path_field(self):
         """The path-length field, where the reward or the observation reads it."""
@@ -479,34 +472,3 @@ class PusherEnv(gym.Env):
 
     def close(self) -> None:
         self._renderer = None
-
-
-def _check_arguments(a: dict[str, Any]) -> None:
-    """One clear error for each bad constructor argument of :class:`PusherEnv`."""
-    if a["render_mode"] is not None and a["render_mode"] not in PusherEnv.metadata["render_modes"]:
-        raise ConfigError(
-            f"render_mode: {a['render_mode']!r} is not supported; use None or 'rgb_array'"
-        )
-    for name in ("control_period", "d_success", "linear_speed", "angular_speed"):
-        v = a[name]
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise ConfigError(f"{name}: must be a positive number, got {v!r}")
-    for name in ("max_steps", "stall_steps"):
-        v = a[name]
-        if (v is not None or name == "max_steps") and (
-            isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1
-        ):
-            raise ConfigError(f"{name}: must be a positive integer, got {v!r}")
-    for name, choices in (
-        ("observation", tuple(OBSERVATIONS)),
-        ("reward", REWARDS),
-        ("contact_mode", CONTACT_MODES),
-        ("contact_bodies", CONTACT_BODIES),
-        ("object_start", OBJECT_STARTS),
-        ("robot_side", ROBOT_SIDES),
-    ):
-        if a[name] not in choices:
-            raise ConfigError(f"{name}: {a[name]!r} is not one of {', '.join(choices)}")
-    w = a["wall_band"]
-    if not (isinstance(w, (int, float)) and math.isfinite(w) and w >= 0):
-        raise ConfigError(f"wall_band: must be a number >= 0, got {w!r}")

@@ -43,7 +43,7 @@ _WHERE = {
     "greedy_policy": "evaluation",
     "DQNAgent": "dqn",
     "QNetwork": "dqn",
-    "ReplayBuffer": "dqn",
+    "ReplayBuffer": "replay",
     "NonFiniteLossError": "dqn",
     "plot_runs": "plot",
 }

@@ -21,7 +21,7 @@ import torch
 from ..errors import CheckpointError, ConfigError
 from ..io import atomic_path
 from .config import DQNConfig
-from .dqn import ReplayBuffer
+from .replay import ReplayBuffer
 
 __all__ = [
     "CKPT_VERSION",

@@ -45,7 +45,8 @@ from .checkpoint import (
     set_rng_state,
 )
 from .config import DQNConfig
-from .dqn import DQNAgent, NStepWriter, ReplayBuffer, set_threads
+from .dqn import DQNAgent, set_threads
+from .replay import NStepWriter, ReplayBuffer
 from .runlog import LOG_COLUMNS, Episode, RunLog, Stats, episode_row, rate
 from .schedule import episode_budget, epsilon_at, make_curriculum
 
