@@ -113,3 +113,8 @@ def test_render_reports_the_frames_it_wrote(tmp_path):
 
     n = len(iio.imread(out, index=None))
     assert f"({n} frames," in r.stderr
+
+
+@pytest.mark.parametrize("args", [["--resolution", "0"], ["--object-size", "9", "9"]])
+def test_dlm_errors_name_the_map_file(tmp_path, args):
+    one_line(dlmkit("dlm", HALL, *args, "-o", tmp_path / "x.png", "-q"), f"{HALL}: ")

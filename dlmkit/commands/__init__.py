@@ -11,3 +11,18 @@ class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
         if action.default is None or action.default is False or "default" in text:
             return text
         return super()._get_help_string(action)
+
+
+def build_dlm_of(path: str, m, **options):
+    """``build_dlm`` for a command: an error about the map's DLM names the map file."""
+    from ..dlm import build_dlm
+    from ..errors import DlmkitError, MapError
+
+    try:
+        return build_dlm(m, **options)
+    except MapError:
+        raise
+    except DlmkitError as e:
+        if str(e).startswith(str(path)):
+            raise
+        raise type(e)(f"{path}: {e}") from None

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from ..errors import ConfigError
-from . import HelpFormatter
+from . import HelpFormatter, build_dlm_of
 
 HELP = "build the difficulty level map of a map file and write images and arrays"
 
@@ -148,7 +148,6 @@ def dlm_options(args) -> dict:
 
 
 def run(args) -> int:
-    from ..dlm import build_dlm
 
     m = load_map_from_args(args)
     outputs = [args.output, args.color, args.npz, args.ros]
@@ -171,7 +170,7 @@ def run(args) -> int:
         if path and not Path(path).resolve().parent.is_dir():
             raise ConfigError(f"output: directory of {path!r} does not exist; create it first")
     t0 = time.perf_counter()
-    dlm = build_dlm(m, progress=not args.quiet, **dlm_options(args))
+    dlm = build_dlm_of(args.map, m, progress=not args.quiet, **dlm_options(args))
     elapsed = time.perf_counter() - t0
     written = []
     if args.output:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..choices import ROBOT_SIDES
 from ..errors import CheckpointError, ConfigError
-from . import HelpFormatter
+from . import HelpFormatter, build_dlm_of
 
 __all__ = ["add_parser", "run", "load_policy", "load_trained"]
 
@@ -188,9 +188,7 @@ def run(args) -> int:
     if args.robot_side is not None:
         kwargs["robot_side"] = args.robot_side
     if args.dlm:
-        from ..dlm import build_dlm
-
-        dlm = build_dlm(m, wall_band=kwargs.get("wall_band", 0.05))
+        dlm = build_dlm_of(args.map, m, wall_band=kwargs.get("wall_band", 0.05))
         kwargs.update(dlm=dlm, render_background=dlm)
     env = PusherEnv(m, **kwargs)
     policy = trained[1](env) if trained else load_policy(args.policy, env)

@@ -16,7 +16,7 @@ import numpy as np
 from ..choices import BAND_MODES, ROBOT_SIDES
 from ..errors import ConfigError
 from ..io import atomic_path
-from . import HelpFormatter
+from . import HelpFormatter, build_dlm_of
 from .dlm import add_map_overrides
 
 __all__ = ["add_parser", "run", "write_csv", "plot_poses"]
@@ -236,7 +236,6 @@ def plot_poses(
 
 
 def run(args) -> int:
-    from ..dlm import build_dlm
     from ..sampler import StartSampler
     from .dlm import load_map_from_args
 
@@ -251,7 +250,7 @@ def run(args) -> int:
     if args.resolution is not None:
         options["resolution"] = args.resolution
     t0 = time.perf_counter()
-    dlm = build_dlm(m, **options)
+    dlm = build_dlm_of(args.map, m, **options)
     t1 = time.perf_counter()
     sampler = StartSampler(dlm, m, layer=args.layer, mode=args.mode, yaw=yaw, seed=args.seed)
     band = (args.band[0], args.band[1])
