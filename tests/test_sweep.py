@@ -69,3 +69,10 @@ def test_table4_sweeps_a_grid_of_overrides(tmp_path):
         assert saved["reward"] == reward and saved["gamma"] == 0.9
     table = (tmp_path / "table.md").read_text()
     assert "| NC reward=euclidean |" in table and "| NC reward=sparse |" in table
+    import csv
+
+    rows = list(csv.DictReader(open(tmp_path / "table.csv")))
+    assert [r["paper_rate"] for r in rows] == ["0.730", "0.730"]  # the paper's NC: 146/200
+    assert rows[0]["episodes"] == "2" and rows[0]["seeds"] == "0"
+    for figure in ("table.png", "curves.png"):
+        assert (tmp_path / figure).stat().st_size > 1000

@@ -1,0 +1,273 @@
+"""The report of a sweep: per preset (and per combination of the fields a sweep varied), every
+seed's test result and their aggregate, written as table.md, table.csv and table.json, with the
+paper's Table 4 beside its rows, a bar chart of the rows with their intervals (table.png) and
+the learning curves grouped by preset (curves.png)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from ..errors import CheckpointError
+
+__all__ = ["collect", "write_report", "folder_name", "PAPER_TABLE4"]
+
+#: The paper's Table 4: successes of 200 test episodes, mean robot and pallet travel (m).
+PAPER_TABLE4: dict[str, tuple[int, float, float]] = {
+    "NC": (146, 208.15, 82.62),
+    "UU1": (136, 128.27, 44.43),
+    "UU2": (104, 328.04, 134.90),
+    "UI1": (145, 168.77, 87.33),
+    "UI2": (125, 155.62, 63.41),
+    "UI3": (106, 177.20, 66.45),
+    "UD1": (141, 185.27, 57.67),
+    "UD2": (109, 300.51, 32.09),
+    "UD3": (125, 226.08, 48.79),
+    "CVU1": (105, 159.10, 53.11),
+    "CVU2": (123, 318.35, 58.07),
+    "CVI1": (129, 229.2, 75.65),
+    "CVI2": (107, 157.75, 38.49),
+    "CVI3": (131, 194.11, 68.71),
+    "CVD1": (127, 169.23, 73.69),
+    "CVD2": (115, 168.46, 59.99),
+    "CVD3": (92, 174.59, 54.05),
+    "CCU1": (100, 222.44, 80.62),
+    "CCU2": (92, 317.27, 88.45),
+    "CCI1": (112, 141.94, 53.76),
+    "CCI2": (138, 178.49, 73.99),
+    "CCI3": (47, 527.42, 78.39),
+    "CCD1": (109, 189.22, 60.53),
+    "CCD2": (125, 174.21, 41.03),
+    "CCD3": (125, 178.21, 88.47),
+    "PP1": (174, 169.68, 80.83),
+    "PP2": (181, 160.35, 89.46),
+}
+
+
+def folder_name(setting: str, name: str, seed: int, variant: dict[str, Any]) -> str:
+    """``SETTING-PRESET-sSEED``, then ``-field-value`` for each field the sweep varies."""
+    extra = "".join(f"-{k.replace('_', '-')}-{v}" for k, v in variant.items())
+    return f"{setting}-{name}-s{seed}{extra}"
+
+
+def collect(
+    out: Path,
+    names: list[str],
+    seeds: list[int],
+    setting: str,
+    file: str = "eval.json",
+    variant: dict[str, Any] | None = None,
+) -> list[dict[str, Any]]:
+    """Per preset: every seed's test result and their aggregate (mean of the per-seed rates
+    with a t interval over seeds, and the pooled successes with a Wilson interval)."""
+    from ..rl.evaluation import wilson_interval
+
+    rows = []
+    for name in names:
+        runs = []
+        for seed in seeds:
+            f = out / folder_name(setting, name, seed, variant or {}) / file
+            if f.exists():
+                runs.append(_read_result(f))
+        if not runs:
+            continue
+        rates = [r["success_rate"] for r in runs]
+        s, n = sum(r["successes"] for r in runs), sum(r["total"] for r in runs)
+        mean = sum(rates) / len(rates)
+        half = _t95(len(rates)) * _sd(rates) / math.sqrt(len(rates)) if len(rates) > 1 else math.nan
+        lo, hi = wilson_interval(s, n)
+        rows.append(
+            {
+                "preset": (name if file == "eval.json" else f"{name}/{file[:-10]}")
+                + "".join(f" {k}={v}" for k, v in (variant or {}).items()),
+                "setting": setting,
+                "seeds": [r["seed"] for r in runs],
+                "per_seed": [f"{r['successes']}/{r['total']}" for r in runs],
+                "mean_rate": mean,
+                # a rate stays in [0, 1]; one seed gives no interval over seeds
+                "seed_ci": (
+                    [max(0.0, mean - half), min(1.0, mean + half)]
+                    if len(rates) > 1
+                    else [None, None]
+                ),
+                "pooled": f"{s}/{n}",
+                "pooled_rate": s / n,
+                "pooled_ci": [lo, hi],
+                "robot_travel": sum(r["robot_travel"] for r in runs) / len(runs),
+                "object_travel": sum(r["object_travel"] for r in runs) / len(runs),
+                "train_episodes": [r.get("train_episodes") for r in runs],
+                "wall_time_min": [round((r.get("train_wall_time") or 0) / 60, 1) for r in runs],
+            }
+        )
+    return rows
+
+
+#: Keys of a test result that the table reads.
+_RESULT_KEYS = ("success_rate", "successes", "total", "seed", "robot_travel", "object_travel")
+_MAX_RESULT_BYTES = 64 * 2**20
+
+
+def _read_result(f: Path) -> dict[str, Any]:
+    """A test result (``eval.json``) as the table needs it; one clear error for a file that is
+    too large, not JSON, or not a dlmkit test result."""
+
+    if f.stat().st_size > _MAX_RESULT_BYTES:
+        raise CheckpointError(f"{f}: {f.stat().st_size / 2**20:.0f} MB is not a test result")
+    try:
+        res = json.loads(f.read_text())
+    except (UnicodeDecodeError, ValueError) as e:
+        raise CheckpointError(f"{f}: not a JSON test result ({str(e)[:80]})") from None
+    numbers = isinstance(res, dict) and all(
+        isinstance(res.get(k), (int, float)) and not isinstance(res.get(k), bool)
+        for k in _RESULT_KEYS
+    )
+    if not numbers:
+        raise CheckpointError(
+            f"{f}: not a dlmkit test result (needs numbers {', '.join(_RESULT_KEYS)}); "
+            "rerun 'dlmkit eval' on the run or remove the file"
+        )
+    return res
+
+
+def _sd(x: list[float]) -> float:
+    m = sum(x) / len(x)
+    return math.sqrt(sum((v - m) ** 2 for v in x) / (len(x) - 1))
+
+
+def _t95(n: int) -> float:
+    """Two-sided 95 % Student t quantile for n - 1 degrees of freedom (n <= 11 tabulated)."""
+    table = {
+        2: 12.706,
+        3: 4.303,
+        4: 3.182,
+        5: 2.776,
+        6: 2.571,
+        7: 2.447,
+        8: 2.365,
+        9: 2.306,
+        10: 2.262,
+        11: 2.228,
+    }
+    return table.get(n, 1.96)
+
+
+def write_report(out: Path, rows: list[dict[str, Any]]) -> None:
+    import csv
+
+    from ..io import atomic_path
+
+    lines = [
+        "| preset | setting | per seed | mean rate (95 % CI over seeds) | pooled (Wilson "
+        "95 %) | robot / object travel (m) | episodes | wall time (min) | paper |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        paper = paper_rate(r["preset"])
+        lo, hi = r["seed_ci"]
+        ci = f"[{lo:.2f}, {hi:.2f}]" if lo is not None else "(one seed: n/a)"
+        plo, phi = r["pooled_ci"]
+        lines.append(
+            f"| {r['preset']} | {r['setting']} | {', '.join(r['per_seed'])} | "
+            f"{r['mean_rate']:.3f} {ci} | {r['pooled']} = {r['pooled_rate']:.3f} "
+            f"[{plo:.3f}, {phi:.3f}] | {r['robot_travel']:.1f} / {r['object_travel']:.1f} | "
+            f"{', '.join(str(e) for e in r['train_episodes'])} | "
+            f"{', '.join(str(w) for w in r['wall_time_min'])} | "
+            f"{'' if paper is None else f'{paper:.2f}'} |"
+        )
+    with atomic_path(out / "table.md") as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+    with atomic_path(out / "table.json") as tmp:
+        tmp.write_text(json.dumps(rows, indent=2) + "\n")
+    with atomic_path(out / "table.csv") as tmp, open(tmp, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(
+            [
+                "preset",
+                "setting",
+                "seeds",
+                "mean_rate",
+                "seed_ci_low",
+                "seed_ci_high",
+                "pooled_successes",
+                "pooled_rate",
+                "pooled_ci_low",
+                "pooled_ci_high",
+                "robot_travel",
+                "object_travel",
+                "episodes",
+                "wall_time_min",
+                "paper_rate",
+            ]
+        )
+        for r in rows:
+            w.writerow(
+                [
+                    r["preset"],
+                    r["setting"],
+                    " ".join(map(str, r["seeds"])),
+                    f"{r['mean_rate']:.4f}",
+                    *("" if v is None else f"{v:.4f}" for v in r["seed_ci"]),
+                    r["pooled"],
+                    f"{r['pooled_rate']:.4f}",
+                    f"{r['pooled_ci'][0]:.4f}",
+                    f"{r['pooled_ci'][1]:.4f}",
+                    f"{r['robot_travel']:.3f}",
+                    f"{r['object_travel']:.3f}",
+                    " ".join(str(e) for e in r["train_episodes"]),
+                    " ".join(str(w) for w in r["wall_time_min"]),
+                    "" if paper_rate(r["preset"]) is None else f"{paper_rate(r['preset']):.3f}",
+                ]
+            )
+    if rows:
+        bar_chart(rows, out / "table.png")
+
+
+def paper_rate(label: str) -> float | None:
+    """The paper's success rate of a row's preset (final policies only), if Table 4 has it."""
+    name = label.split()[0]
+    return None if "/" in name or name not in PAPER_TABLE4 else PAPER_TABLE4[name][0] / 200
+
+
+def bar_chart(rows: list[dict[str, Any]], path: Path) -> Path:
+    """One bar per row: the mean over seeds with its t 95 % interval (the pooled Wilson
+    interval for one seed), the paper's value marked where Table 4 has the preset."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..io import atomic_path
+
+    labels = [r["preset"] for r in rows]
+    means = [r["mean_rate"] for r in rows]
+    lo = [r["seed_ci"][0] if r["seed_ci"][0] is not None else r["pooled_ci"][0] for r in rows]
+    hi = [r["seed_ci"][1] if r["seed_ci"][1] is not None else r["pooled_ci"][1] for r in rows]
+    err = [
+        [m - a for m, a in zip(means, lo, strict=True)],
+        [b - m for m, b in zip(means, hi, strict=True)],
+    ]
+    fig, ax = plt.subplots(figsize=(max(4.0, 0.45 * len(rows) + 1.5), 3.6))
+    x = range(len(rows))
+    ax.bar(x, means, yerr=err, capsize=3, color="#4c78a8", label="dlmkit (mean, 95 % CI)")
+    marked = [(i, paper_rate(lab)) for i, lab in enumerate(labels) if paper_rate(lab) is not None]
+    if marked:
+        ax.scatter(
+            *zip(*marked, strict=True),
+            marker="_",
+            s=300,
+            color="#e45756",
+            zorder=3,
+            label="paper (Table 4)",
+        )
+    ax.set_xticks(list(x), labels, rotation=60, ha="right", fontsize=8)
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("test success (200 starts)")
+    ax.legend(fontsize=8, loc="lower right")
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    return path
