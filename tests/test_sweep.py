@@ -76,3 +76,31 @@ def test_table4_sweeps_a_grid_of_overrides(tmp_path):
     assert rows[0]["episodes"] == "2" and rows[0]["seeds"] == "0"
     for figure in ("table.png", "curves.png"):
         assert (tmp_path / figure).stat().st_size > 1000
+
+
+def test_table4_on_ray_tasks(tmp_path):
+    pytest.importorskip("ray")
+    args = ["table4", "--out", tmp_path, "--map", "room", "--presets", "NC", "band:0:0.5"]
+    args += ["--seeds", 0, "--episodes", 2, "--test-episodes", 2, "--no-progress"]
+    r = dlmkit(*args, "--backend", "ray", "--jobs", 2)
+    assert r.returncode == 0, r.stderr
+    assert "2 done, 0 running, 0 failed" in r.stderr
+    for name in ("tuned-NC-s0", "tuned-BAND:0:0.5-s0"):
+        assert (tmp_path / name / "eval.json").exists()
+
+
+def test_ray_backend_without_ray_says_what_to_install(tmp_path, monkeypatch):
+    import builtins
+
+    real = builtins.__import__
+
+    def no_ray(name, *a, **k):
+        if name == "ray":
+            raise ImportError("no ray")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", no_ray)
+    from dlmkit.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r'pip install "dlmkit\[ray\]"'):
+        run_sweep([_spec(tmp_path)], jobs=1, backend="ray", report=lambda line: None)

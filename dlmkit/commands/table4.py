@@ -73,6 +73,14 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "--collect", action="store_true", help="only tabulate what is already trained and tested"
     )
     p.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local: a process pool on this machine; ray: Ray tasks of one CPU each (extra "
+        "'ray'), on --address or on a local cluster started for the sweep",
+    )
+    p.add_argument("--address", default=None, help="a Ray cluster's address (with --backend ray)")
+    p.add_argument(
         "--jobs",
         type=int,
         default=None,
@@ -135,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
                             redo=redo,
                         )
                     )
-        outcome = run_sweep(specs, args.jobs)
+        outcome = run_sweep(specs, args.jobs, backend=args.backend, address=args.address)
         for line in outcome["failed"]:
             print(f"table4: failed: {line}", file=sys.stderr)
         for folder in outcome["skipped"]:

@@ -139,9 +139,13 @@ def run_sweep(
     specs: Sequence[RunSpec],
     jobs: int,
     *,
+    backend: str = "local",
+    address: str | None = None,
     report: Callable[[str], None] | None = None,
 ) -> dict[str, list[str]]:
-    """Run every spec, ``jobs`` at a time (1: in this process), one torch thread each.
+    """Run every spec, one torch thread each: ``jobs`` at a time in a local process pool
+    (1: in this process), or as Ray tasks of one CPU each (``backend="ray"``, on the cluster at
+    ``address``, or on a local one started for the sweep and as large as ``jobs``).
 
     Returns
     -------
@@ -176,6 +180,12 @@ def run_sweep(
             outcome["failed"].append(f"{spec.folder}: {type(e).__name__}: {e}")
         durations.append(time.time() - began)
 
+    if backend == "ray":
+        _ray_sweep(todo, jobs, address, record, lambda n: report(line(n)))
+        report(line(0) + f" ({(time.time() - start) / 60:.1f} min)")
+        return outcome
+    if backend != "local":
+        raise ConfigError(f"--backend: {backend!r} is not one of local, ray")
     if jobs == 1 or len(todo) <= 1:
         for spec in todo:
             report(line(1))
@@ -200,3 +210,29 @@ def run_sweep(
                 record(spec, fut.result, began)
     report(line(0) + f" ({(time.time() - start) / 60:.1f} min)")
     return outcome
+
+
+def _ray_sweep(todo, jobs, address, record, progress) -> None:
+    """The runs as Ray tasks (``pip install "dlmkit[ray]"``); results come back as they end."""
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError(
+            '--backend ray needs Ray, which is not installed: pip install "dlmkit[ray]"'
+        ) from None
+    started = not ray.is_initialized()
+    if started:
+        kwargs = {"address": address} if address else {"num_cpus": jobs}
+        ray.init(include_dashboard=False, log_to_driver=False, **kwargs)
+    try:
+        task = ray.remote(num_cpus=1, max_retries=0)(run_one)
+        pending = {task.remote(spec): (spec, time.time()) for spec in todo}
+        while pending:
+            progress(len(pending))
+            done, _ = ray.wait(list(pending), num_returns=1)
+            for ref in done:
+                spec, began = pending.pop(ref)
+                record(spec, lambda ref=ref: ray.get(ref), began)
+    finally:
+        if started:
+            ray.shutdown()
