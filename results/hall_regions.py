@@ -56,11 +56,7 @@ def main() -> None:
         cells = [f"{ok[k]}/{tot[k]} = {ok[k] / max(tot[k], 1):.2f}" for k in REGIONS]
         seeds = ", ".join(str(r["seed"]) for r in runs)
         ci = f"[{mean - half:.2f}, {mean + half:.2f}]" if n > 1 else "(one seed)"
-        print(
-            f"| {arm} | {seeds} | {mean:.3f} {ci} | "
-            + " | ".join(cells)
-            + " |"
-        )
+        print(f"| {arm} | {seeds} | {mean:.3f} {ci} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
