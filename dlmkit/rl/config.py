@@ -9,6 +9,7 @@ neither torch nor gymnasium, so ``dlmkit train --help`` stays cheap.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import types
@@ -332,14 +333,22 @@ def band_of(name: str) -> tuple[float, float]:
 
 def field_type(f: dataclasses.Field) -> tuple[Any, bool]:
     """(base type, optional) of a field from its annotation string."""
-    hints = typing.get_type_hints(DQNConfig)
-    t = hints[f.name]
-    optional = False
-    if typing.get_origin(t) in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(t) if a is not type(None)]
-        optional = len(args) < len(typing.get_args(t))
-        t = args[0]
-    return t, optional
+    return _field_types()[f.name]
+
+
+@functools.cache
+def _field_types() -> dict[str, tuple[Any, bool]]:
+    """Every field's (base type, optional), read once: resolving the annotations is far
+    slower than checking a value, and every config checks every field."""
+    out = {}
+    for name, t in typing.get_type_hints(DQNConfig).items():
+        optional = False
+        if typing.get_origin(t) in (typing.Union, types.UnionType):
+            args = [a for a in typing.get_args(t) if a is not type(None)]
+            optional = len(args) < len(typing.get_args(t))
+            t = args[0]
+        out[name] = (t, optional)
+    return out
 
 
 def _coerce(f: dataclasses.Field, value: Any) -> Any:
