@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..choices import CONTACT_BODIES, CONTACT_MODES, OBSERVATIONS, REWARDS, ROBOT_SIDES
+from ..choices import CONTACT_BODIES, OBSERVATIONS, ROBOT_SIDES
 from ..errors import ConfigError
 from .placement import OBJECT_STARTS
 
@@ -18,7 +18,8 @@ RENDER_MODES = ("rgb_array",)
 
 
 def check_arguments(a: Mapping[str, Any]) -> None:
-    """One clear error for each bad constructor argument of :class:`PusherEnv`."""
+    """One clear error for each bad constructor argument of :class:`PusherEnv` (the reward's own
+    arguments are checked by :class:`~dlmkit.envs.rewards.Reward`)."""
     if a["render_mode"] is not None and a["render_mode"] not in RENDER_MODES:
         raise ConfigError(
             f"render_mode: {a['render_mode']!r} is not supported; use None or 'rgb_array'"
@@ -35,8 +36,6 @@ def check_arguments(a: Mapping[str, Any]) -> None:
             raise ConfigError(f"{name}: must be a positive integer, got {v!r}")
     for name, choices in (
         ("observation", tuple(OBSERVATIONS)),
-        ("reward", REWARDS),
-        ("contact_mode", CONTACT_MODES),
         ("contact_bodies", CONTACT_BODIES),
         ("object_start", OBJECT_STARTS),
         ("robot_side", ROBOT_SIDES),

@@ -138,22 +138,18 @@ class StartPlacement:
         pose fits behind (an object whose back is at a wall)."""
         from ..sampler import sample_robot
 
-        sides = ("behind", "any") if self.robot_side == "behind" else ("any",)
-        for side in sides:
+        def place(side: str) -> tuple:
+            pose = sample_robot(
+                self.map, obj, self.robot_checker, distance=self.robot_distance, side=side, rng=rng
+            )
+            return tuple(float(v) for v in pose)
+
+        if self.robot_side == "behind":
             try:
-                pose = sample_robot(
-                    self.map,
-                    obj,
-                    self.robot_checker,
-                    distance=self.robot_distance,
-                    side=side,
-                    rng=rng,
-                )
-                return tuple(float(v) for v in pose), side
+                return place("behind"), "behind"
             except SamplingError:
-                if side == sides[-1]:
-                    raise
-        raise AssertionError("unreachable")
+                pass
+        return place("any"), "any"
 
 
 def number_pair(value: Any, name: str, *, positive: bool = False) -> tuple[float, float]:
