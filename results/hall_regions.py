@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from collections import defaultdict
 from pathlib import Path
+
+from dlmkit.experiments.report import mean_interval
 
 REGIONS = ("above the wall", "below, x > 3", "below, x < 3")
 
@@ -21,11 +22,6 @@ def region(x: float, y: float) -> str:
     if y > 3.0:
         return REGIONS[0]
     return REGIONS[1] if x > 3.0 else REGIONS[2]
-
-
-def t95(n: int) -> float:
-    table = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306}
-    return table.get(n, 1.96)
 
 
 def main() -> None:
@@ -43,9 +39,7 @@ def main() -> None:
     for arm, runs in sorted(arms.items()):
         rates = [r["success_rate"] for r in runs]
         n = len(rates)
-        mean = sum(rates) / n
-        sd = math.sqrt(sum((v - mean) ** 2 for v in rates) / (n - 1)) if n > 1 else 0.0
-        half = t95(n - 1) * sd / math.sqrt(n) if n > 1 else math.nan
+        mean, half = mean_interval(rates)
         ok: dict[str, int] = defaultdict(int)
         tot: dict[str, int] = defaultdict(int)
         for r in runs:

@@ -8,10 +8,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
-T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306}
+from dlmkit.experiments.report import mean_interval
 
 
 def results(out: Path, preset: str, name: str) -> dict[int, dict]:
@@ -55,11 +54,9 @@ def main() -> None:
 def _mean_ci(x: list[float], points: bool = False) -> str:
     if not x:
         return "n/a"
-    m = sum(x) / len(x)
+    m, h = mean_interval(x)
     if len(x) < 2:
         return f"{m:+.1f} (one seed)" if points else f"{m:.3f} (one seed)"
-    sd = math.sqrt(sum((v - m) ** 2 for v in x) / (len(x) - 1))
-    h = T95.get(len(x) - 1, 1.96) * sd / math.sqrt(len(x))
     if points:
         return f"{m:+.1f} [{m - h:+.1f}, {m + h:+.1f}]"
     return f"{m:.3f} [{m - h:.2f}, {m + h:.2f}]"

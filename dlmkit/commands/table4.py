@@ -105,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(
             f"--presets: unknown {', '.join(bad)}; choose from {', '.join(preset_names())} or ALL"
         )
+    variants = _variants(config_changes(args))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.jobs is None:
@@ -120,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
 
         signal.signal(signal.SIGTERM, _raise_interrupt)
         specs = []
-        for variant, changes in _variants(config_changes(args)):
+        for variant, changes in variants:
             for name in names:
                 for seed in args.seeds:
                     d = out / folder_name(args.setting, name, seed, variant)
@@ -149,13 +150,13 @@ def run(args: argparse.Namespace) -> int:
         for folder in outcome["skipped"]:
             print(f"table4: {folder} is held by another sweep; not tabulated", file=sys.stderr)
     rows = []
-    for variant, _ in _variants(config_changes(args)):
+    for variant, _ in variants:
         for _, _, file in _tests(args):
             rows += collect(out, names, args.seeds, args.setting, file=file, variant=variant)
     write_report(out, rows)
     runs = [
         out / folder_name(args.setting, name, seed, variant)
-        for variant, _ in _variants(config_changes(args))
+        for variant, _ in variants
         for name in names
         for seed in args.seeds
     ]

@@ -12,7 +12,7 @@ from typing import Any
 
 from ..errors import CheckpointError
 
-__all__ = ["collect", "write_report", "folder_name", "PAPER_TABLE4"]
+__all__ = ["collect", "write_report", "folder_name", "mean_interval", "PAPER_TABLE4"]
 
 #: The paper's Table 4: successes of 200 test episodes, mean robot and pallet travel (m).
 PAPER_TABLE4: dict[str, tuple[int, float, float]] = {
@@ -75,8 +75,7 @@ def collect(
             continue
         rates = [r["success_rate"] for r in runs]
         s, n = sum(r["successes"] for r in runs), sum(r["total"] for r in runs)
-        mean = sum(rates) / len(rates)
-        half = _t95(len(rates)) * _sd(rates) / math.sqrt(len(rates)) if len(rates) > 1 else math.nan
+        mean, half = mean_interval(rates)
         lo, hi = wilson_interval(s, n)
         rows.append(
             {
@@ -131,9 +130,21 @@ def _read_result(f: Path) -> dict[str, Any]:
     return res
 
 
-def _sd(x: list[float]) -> float:
-    m = sum(x) / len(x)
-    return math.sqrt(sum((v - m) ** 2 for v in x) / (len(x) - 1))
+def mean_interval(x: list[float]) -> tuple[float, float]:
+    """Mean of the values and the half-width of its two-sided 95 % Student t interval (NaN for
+    one value).
+
+    Examples
+    --------
+    >>> [round(v, 3) for v in mean_interval([0.8, 0.9, 0.85])]
+    [0.85, 0.124]
+    """
+    n = len(x)
+    m = sum(x) / n
+    if n < 2:
+        return m, math.nan
+    sd = math.sqrt(sum((v - m) ** 2 for v in x) / (n - 1))
+    return m, _t95(n) * sd / math.sqrt(n)
 
 
 def _t95(n: int) -> float:
