@@ -128,10 +128,7 @@ class PathField:
 
     def length(self, x: float, y: float) -> float:
         """Path length (m) from (x, y) to the goal (bilinear between cell centres)."""
-        k00, k01, k10, k11, fu, fv = self._corners(x, y)
-        d = self._d
-        top = d[k00] + fu * (d[k01] - d[k00])
-        return top + fv * (d[k10] + fu * (d[k11] - d[k10]) - top)
+        return _bilinear(self._d, *self._corners(x, y))
 
     def direction(self, x: float, y: float) -> tuple[float, float]:
         """Unit world vector along the shortest path from (x, y); (0, 0) where flat."""
@@ -139,16 +136,19 @@ class PathField:
 
     def at(self, x: float, y: float) -> tuple[float, float, float]:
         """(path length, direction x, direction y) at (x, y) in one lookup."""
-        k00, k01, k10, k11, fu, fv = self._corners(x, y)
-        out = []
-        for f in (self._d, self._ux, self._uy):
-            top = f[k00] + fu * (f[k01] - f[k00])
-            out.append(top + fv * (f[k10] + fu * (f[k11] - f[k10]) - top))
-        length, ux, uy = out
+        corners = self._corners(x, y)
+        length = _bilinear(self._d, *corners)
+        ux, uy = _bilinear(self._ux, *corners), _bilinear(self._uy, *corners)
         n = math.hypot(ux, uy)
         if n < 1e-9:
             return length, 0.0, 0.0
         return length, ux / n, uy / n
+
+
+def _bilinear(f, k00: int, k01: int, k10: int, k11: int, fu: float, fv: float) -> float:
+    """The value between four cell centres of the flat field ``f``, at weights (fu, fv)."""
+    top = f[k00] + fu * (f[k01] - f[k00])
+    return top + fv * (f[k10] + fu * (f[k11] - f[k10]) - top)
 
 
 def _gradient_1d(filled: np.ndarray, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
