@@ -43,6 +43,66 @@ def large_warehouse(shelves: int = 400, resolution: float = 0.05):
     )
 
 
+DEPOT = ROOT / "examples" / "maps" / "nav2" / "depot.yaml"
+
+
+def large_raster(folder: Path) -> Path:
+    """A ROS map the size of Nav2's warehouse map (1674 x 1006 cells at 3 cm): outer walls,
+    a 12 x 6 grid of 3.0 x 1.0 m shelves and 300 two-cell specks of noise."""
+    import cv2
+    import numpy as np
+
+    h, w = 1674, 1006
+    img = np.full((h, w), 254, np.uint8)
+    img[:5], img[-5:], img[:, :5], img[:, -5:] = 0, 0, 0, 0
+    for r in range(100, h - 150, 130):
+        for c in range(60, w - 150, 160):
+            img[r : r + 33, c : c + 100] = 0
+    rng = np.random.default_rng(0)
+    for r, c in zip(rng.integers(10, h - 10, 300), rng.integers(10, w - 10, 300), strict=True):
+        img[r : r + 2, c : c + 2] = 0
+    img[h - 100 : h - 20, 460:540] = 254  # clear round the goal
+    cv2.imwrite(str(folder / "large.pgm"), img)
+    (folder / "large.yaml").write_text(
+        "image: large.pgm\nresolution: 0.03\norigin: [0.0, 0.0, 0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.25\ngoal: [15.0, 1.8]\n"
+    )
+    return folder / "large.yaml"
+
+
+def raster(which: str, route: str) -> dict:
+    """One ROS map: a bare masked scikit-fmm call, or build_dlm by the raster or polygon route."""
+    import tempfile
+
+    import numpy as np
+
+    from dlmkit import build_dlm, load_map
+
+    with tempfile.TemporaryDirectory() as tmp:
+        m = (
+            load_map(DEPOT, goal=(5.0, 7.5))
+            if which == "depot"
+            else load_map(large_raster(Path(tmp)))
+        )
+    if route == "polygon":
+        m = m.replace(occupancy=None)
+    d = build_dlm(m) if route != "polygon" else None
+    if route == "skfmm":
+        import skfmm
+
+        res, xs_ys = d.resolution, d.grid.centers()
+        phi = np.hypot(xs_ys[0][None, :] - m.goal[0], xs_ys[1][:, None] - m.goal[1]) - 3 * res
+        masked = np.ma.MaskedArray(phi, ~d.cspace.free)
+        return {"seconds": _time(lambda: skfmm.distance(masked, dx=res, order=2), 3)}
+    base = _rss_mb()
+    s = _time(lambda: build_dlm(m), 3 if route == "raster" else 1)
+    return {
+        "seconds": s,
+        "peak_mb": _rss_mb() - base,
+        "cells": int(np.prod(m.occupancy.blocked.shape)) if m.occupancy is not None else None,
+    }
+
+
 def _rss_mb() -> float:
     """Peak resident memory of this process (MB). VmHWM belongs to the address space that exec
     made, unlike ru_maxrss, which a child inherits from the parent that forked it."""
@@ -75,6 +135,8 @@ def measure(name: str, arg: str) -> dict:
     from dlmkit.planners import distance_field
     from dlmkit.planners.grid import astar_per_cell
 
+    if name == "raster":
+        return raster(*arg.split(":"))
     m = load_map(WAREHOUSE)
     if name == "astar":  # the paper's per-cell A*, timed on a sample of cells
         res = float(arg)
@@ -221,6 +283,25 @@ def main() -> None:
         if r1:
             line += f", 1 cm {r1['seconds']:.2f} s (+{r1['peak_mb']:.0f} MB)"
         print(line)
+
+    print("== ROS maps: build_dlm by the raster route, beside a bare masked scikit-fmm call")
+    print("   (target: within 3x the bare call + 0.25 s) and the polygon route of the same cells")
+    for which, label in (
+        ("depot", "Nav2 depot, 307 x 604 at 5 cm"),
+        ("large", "1674 x 1006 at 3 cm"),
+    ):
+        if args.quick and which == "large":
+            continue
+        bare = run("raster", f"{which}:skfmm")
+        fast = run("raster", f"{which}:raster")
+        slow = run("raster", f"{which}:polygon")
+        target = 3 * bare["seconds"] + 0.25
+        print(
+            f"  {label}: bare skfmm {bare['seconds']:.3f} s; raster route {fast['seconds']:.3f} s "
+            f"(target {target:.3f} s: {'met' if fast['seconds'] <= target else 'MISSED'}), "
+            f"peak +{fast['peak_mb']:.0f} MB; polygon route {slow['seconds']:.2f} s, "
+            f"peak +{slow['peak_mb']:.0f} MB; {slow['seconds'] / fast['seconds']:.1f}x faster"
+        )
 
     if args.quick:
         return

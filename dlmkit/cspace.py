@@ -25,7 +25,8 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from .grid import Grid
-from .maps import Footprint, Map, Obstacle, ccw, is_convex
+from .maps import Footprint, Map, Obstacle, ccw, convex_hull, is_convex
+from .raster import blocked_on, clearance, raster_cspace
 
 __all__ = [
     "CSpace",
@@ -79,10 +80,6 @@ def _capsules(verts: np.ndarray, r: float, closed: bool) -> list[Primitive]:
     return out
 
 
-def _hull(points: np.ndarray) -> np.ndarray:
-    return cv2.convexHull(points.astype(np.float32)).reshape(-1, 2).astype(float)
-
-
 def _minkowski(shape: tuple, footprint: Footprint, yaw: float) -> list[Primitive]:
     """Primitives whose union is shape + (-footprint at yaw).
 
@@ -108,13 +105,13 @@ def _minkowski(shape: tuple, footprint: Footprint, yaw: float) -> list[Primitive
             prims.extend(_capsules(moved, shape[2], closed=True))
         elif kind == "segment" or shape[2]:
             sums = (shape[1][:, None, :] + q[None, :, :]).reshape(-1, 2)
-            prims.append(("convex", _hull(sums)))
+            prims.append(("convex", convex_hull(sums)))
         else:
             verts = shape[1]
             prims.append(("poly", verts + q[0]))
             for i in range(len(verts)):
                 edge = np.array([verts[i], verts[(i + 1) % len(verts)]])
-                prims.append(("convex", _hull((edge[:, None, :] + q[None, :, :]).reshape(-1, 2))))
+                prims.append(("convex", convex_hull((edge[:, None, :] + q[None, :, :]).reshape(-1, 2))))
     return prims
 
 
@@ -229,14 +226,6 @@ def rasterise(
     mask |= (scan.counts() > 0).astype(mask.dtype)
 
 
-def clearance(blocked: np.ndarray, resolution: float) -> np.ndarray:
-    """Distance in metres from each cell centre to the nearest blocked cell (0 on blocked cells),
-    measured to the blocked cell's edge rather than its centre."""
-    free = (~blocked).astype(np.uint8)
-    d = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    return np.maximum(d - 0.5, 0.0) * resolution
-
-
 @dataclass(frozen=True, eq=False)
 class CSpace:
     """Rasterised configuration space of one footprint.
@@ -308,6 +297,11 @@ def build_cspace(
     """
     yaws = yaws_for(footprint, orientations)
     h, w = grid.shape
+    blocked = blocked_on(m, grid)
+    if blocked is not None:  # an occupancy grid: the same cells by dilation (dlmkit.raster)
+        free_by_yaw, near_wall = raster_cspace(blocked, grid, footprint, yaws, wall_band)
+        inside = np.ones((h, w), bool)
+        return CSpace(grid, footprint, yaws, free_by_yaw, inside, near_wall, float(wall_band))
     inside = np.zeros((h, w), bool)
     rasterise(inside, [("poly", m.boundary)], grid)
     walls = _wall_shapes(m.boundary)

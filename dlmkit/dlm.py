@@ -21,6 +21,7 @@ from .errors import ConfigError
 from .grid import Grid
 from .maps import Map, Obstacle
 from .planners import distance_field, planner_names
+from .raster import blocked_on, clearances
 
 __all__ = ["DlmOptions", "DifficultyMap", "build_dlm", "LAYERS"]
 
@@ -202,7 +203,8 @@ def _obstacle_groups(obstacles: tuple[Obstacle, ...]) -> list[list[Obstacle]]:
 
     geoms = [o.geometry for o in obstacles]
     if n > 1:
-        left, right = shapely.STRtree(geoms).query(geoms, predicate="intersects")
+        # within a nanometre: cell rectangles of a raster touch up to rounding
+        left, right = shapely.STRtree(geoms).query(geoms, predicate="dwithin", distance=1e-9)
         for a, b in zip(left.tolist(), right.tolist(), strict=True):
             parent[find(a)] = find(b)
     groups: dict[int, list[Obstacle]] = {}
@@ -211,15 +213,23 @@ def _obstacle_groups(obstacles: tuple[Obstacle, ...]) -> list[list[Obstacle]]:
     return list(groups.values())
 
 
+def _clearances(m: Map, cs: CSpace, reach: float):
+    """(rows, cols, clearance) of each obstacle group: by dilation and distance transforms on
+    an occupancy grid's own cells, else by rasterising each group's C-obstacle."""
+    blocked = blocked_on(m, cs.grid)
+    if blocked is not None:
+        yield from clearances(blocked, cs.grid, cs.footprint, cs.yaws, reach)
+        return
+    for group in _obstacle_groups(m.obstacles):
+        yield obstacle_clearance(m, cs.grid, cs.footprint, cs.yaws, group, reach)
+
+
 def _odlm(m: Map, cs: CSpace, opts: DlmOptions) -> np.ndarray:
     """Eq. (10): every obstacle adds, on each cell, the weight of the ring its clearance is in."""
     radii = np.asarray(opts.radii, float)
     weights = opts.weights
     odlm = np.zeros(cs.grid.shape)
-    for group in _obstacle_groups(m.obstacles):
-        rows, cols, clear = obstacle_clearance(
-            m, cs.grid, cs.footprint, cs.yaws, group, float(radii[-1])
-        )
+    for rows, cols, clear in _clearances(m, cs, float(radii[-1])):
         if clear.size == 0:
             continue
         if opts.obstacle_layer == "rings":

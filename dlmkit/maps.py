@@ -27,11 +27,13 @@ __all__ = [
     "Footprint",
     "Obstacle",
     "Map",
+    "Occupancy",
     "load_map",
     "map_from_dict",
     "rect_vertices",
     "occupancy_from_ros",
     "ccw",
+    "convex_hull",
     "is_convex",
 ]
 
@@ -67,6 +69,21 @@ def ccw(vertices: np.ndarray) -> np.ndarray:
     x, y = vertices[:, 0], vertices[:, 1]
     area2 = np.dot(x[:-1], y[1:]) - np.dot(x[1:], y[:-1]) + x[-1] * y[0] - x[0] * y[-1]
     return vertices if area2 > 0 else vertices[::-1].copy()
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Convex hull of points (N, 2), counter-clockwise, its corners the input points themselves
+    (no float32 rounding).
+
+    Examples
+    --------
+    >>> convex_hull(np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.2], [0.0, 1.0]])).tolist()
+    [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+    """
+    import cv2
+
+    points = np.asarray(points, float)
+    return ccw(points[cv2.convexHull(points.astype(np.float32), returnPoints=False).ravel()])
 
 
 def is_convex(vertices: np.ndarray) -> bool:
@@ -199,6 +216,25 @@ class Obstacle:
 
 
 @dataclass(frozen=True, eq=False)
+class Occupancy:
+    """The blocked cells of an occupancy-grid map, kept beside its obstacle rectangles so that
+    raster methods can work on the cells themselves.
+
+    Attributes
+    ----------
+    blocked : ndarray of shape (H, W), bool
+        Cells that are not free (occupied or unknown), row 0 at the top.
+    origin : tuple of float
+        World (x, y) of the lower-left corner of the lower-left cell.
+    resolution : float
+    """
+
+    blocked: np.ndarray
+    origin: tuple[float, float]
+    resolution: float
+
+
+@dataclass(frozen=True, eq=False)
 class Map:
     """A 2D map for object transportation, in metres.
 
@@ -220,6 +256,9 @@ class Map:
         Masses in kg, used by the simulator.
     source : str
         The file the map was read from ("" when built in code).
+    occupancy : Occupancy or None
+        The raster a ROS map was read from (its obstacles are the same cells as rectangles);
+        None for polygon maps, and dropped when the boundary or the obstacles are replaced.
     """
 
     name: str
@@ -232,6 +271,7 @@ class Map:
     robot_mass: float = 1.8
     object_mass: float = 0.1
     source: str = ""
+    occupancy: Occupancy | None = None
 
     @property
     def bounds(self) -> tuple[float, float, float, float]:
@@ -248,6 +288,8 @@ class Map:
 
     def replace(self, **changes: Any) -> Map:
         """A copy with some fields changed (e.g. ``resolution``)."""
+        if ("obstacles" in changes or "boundary" in changes) and "occupancy" not in changes:
+            changes["occupancy"] = None  # the raster no longer describes the obstacles
         return replace(self, **changes)
 
 
@@ -642,6 +684,7 @@ def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
     h, w = occ.shape
     # Only cells that map_server calls free (0) are free; occupied, unknown and partly occupied
     # cells are obstacles for planning.
+    blocked = occ != 0
     obstacles = tuple(
         Obstacle.polygon(
             rect_vertices(
@@ -649,7 +692,7 @@ def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
                 ((c1 - c0) * resolution, (i1 - i0) * resolution),
             )
         )
-        for i0, i1, c0, c1 in _blocked_rectangles(occ != 0)
+        for i0, i1, c0, c1 in _blocked_rectangles(blocked)
     )
     merged = {**data, **{k: v for k, v in overrides.items() if v is not None}}
     if "goal" not in merged:
@@ -671,6 +714,7 @@ def _load_ros(r: _Reader, data: Mapping, path: Path, overrides: Mapping) -> Map:
         robot_mass=robot_mass,
         object_mass=obj_mass,
         source=str(path),
+        occupancy=Occupancy(blocked, (ox, oy), resolution),
     )
     _place_goal(r, m)
     return m

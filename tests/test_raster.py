@@ -1,0 +1,142 @@
+"""The raster route of occupancy-grid maps against the polygon route on the same maps: the
+C-space, the wall band, the obstacle rings and the distance agree cell for cell."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from dlmkit import build_dlm, load_map
+from dlmkit.cspace import build_cspace
+from dlmkit.grid import Grid
+from dlmkit.maps import Footprint
+from dlmkit.raster import blocked_on, footprint_kernel, obstacle_groups
+
+DEPOT = Path(__file__).resolve().parents[1] / "examples" / "maps" / "nav2" / "depot.yaml"
+LAYERS = ("valid", "distance", "odlm", "wdlm", "total")
+
+
+def _ros(tmp_path, img: np.ndarray, resolution=0.05, origin=(0.0, 0.0), **extra) -> Path:
+    cv2.imwrite(str(tmp_path / "m.pgm"), img)
+    lines = [
+        "image: m.pgm",
+        f"resolution: {resolution}",
+        f"origin: [{origin[0]}, {origin[1]}, 0]",
+        "negate: 0",
+        "occupied_thresh: 0.65",
+        "free_thresh: 0.25",
+        *(f"{k}: {v}" for k, v in extra.items()),
+    ]
+    (tmp_path / "m.yaml").write_text("\n".join(lines) + "\n")
+    return tmp_path / "m.yaml"
+
+
+def _random_raster(rng, shape=(70, 90)) -> np.ndarray:
+    img = np.full(shape, 254, np.uint8)
+    img[:2], img[-2:], img[:, :2], img[:, -2:] = 0, 0, 0, 0
+    for _ in range(10):
+        r, c = rng.integers(4, shape[0] - 8), rng.integers(4, shape[1] - 8)
+        img[r : r + rng.integers(1, 7), c : c + rng.integers(1, 9)] = 0
+    img[rng.random(shape) < 0.004] = 0  # specks
+    img[30:34, 60:62] = 205  # unknown counts as blocked
+    img[4:30, 4:30] = 254  # room for the goal, centred on cell (17, 17)
+    return img
+
+
+def _same(a, b, exact: bool = True) -> None:
+    """Equal layers; ``exact=False`` allows float rounding of sums taken in another order."""
+    for name in LAYERS:
+        x, y = getattr(a, name), getattr(b, name)
+        if exact or x.dtype == bool:
+            assert np.array_equal(x, y, equal_nan=True), name
+        else:
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-6, err_msg=name)
+    assert np.array_equal(a.cspace.free_by_yaw, b.cspace.free_by_yaw)
+    assert np.array_equal(a.cspace.near_wall, b.cspace.near_wall)
+
+
+def test_depot_raster_route_equals_polygon_route():
+    m = load_map(DEPOT, goal=(5.0, 7.5))
+    assert blocked_on(m, Grid.covering(m.bounds, m.resolution)) is not None
+    fast = build_dlm(m, wall_band=0.3)
+    slow = build_dlm(m.replace(occupancy=None), wall_band=0.3)
+    assert blocked_on(slow.map, slow.grid) is None
+    _same(fast, slow)
+    assert fast.valid.sum() > 100_000
+
+
+FOOTPRINTS = {
+    "pallet": {"rect": {"size": [1.2, 0.8]}},
+    "disc": {"radius": 0.35},
+    "triangle": {"polygon": [[0.5, 0.0], [-0.3, 0.35], [-0.3, -0.25]]},  # no symmetry
+    "ell": {"polygon": [[-0.4, -0.3], [0.5, -0.3], [0.5, 0.0], [0.0, 0.0], [0.0, 0.4],
+                        [-0.4, 0.4]]},  # fmt: skip
+}
+
+
+@pytest.mark.parametrize("shape", sorted(FOOTPRINTS))
+@pytest.mark.parametrize("seed", [0, 1])
+def test_random_rasters_agree_with_polygons(tmp_path, shape, seed):
+    rng = np.random.default_rng(seed)
+    path = _ros(tmp_path, _random_raster(rng), origin=(-1.3, 0.7))
+    m = load_map(path, goal=(-1.3 + 0.875, 0.7 + 3.5 - 0.875), object=FOOTPRINTS[shape])
+    options = dict(wall_band=[0.05, 0.0][seed], orientations=[16, 7][seed])
+    if seed:  # the continuous obstacle layer: float sums, added up group by group
+        options["obstacle_layer"] = "clearance"
+    fast, slow = build_dlm(m, **options), build_dlm(m.replace(occupancy=None), **options)
+    _same(fast, slow, exact=not seed)
+
+
+def test_subdivided_grid_is_the_raster_repeated(tmp_path):
+    m = load_map(_ros(tmp_path, _random_raster(np.random.default_rng(3))), goal=(0.875, 3.5 - 0.875))
+    grid = Grid.covering(m.bounds, m.resolution)
+    fine = Grid(grid.origin, grid.resolution / 3, (grid.shape[0] * 3, grid.shape[1] * 3))
+    assert blocked_on(m, fine).shape == fine.shape
+    a = build_cspace(m, fine, m.object, 8, wall_band=0.0)
+    b = build_cspace(m.replace(occupancy=None), fine, m.object, 8, wall_band=0.0)
+    assert np.array_equal(a.free_by_yaw, b.free_by_yaw)
+    # the fast-marching planner marches on that finer grid at 5 cm: the same distances
+    assert np.array_equal(
+        build_dlm(m, planner="fmm").distance,
+        build_dlm(m.replace(occupancy=None), planner="fmm").distance,
+        equal_nan=True,
+    )
+
+
+def test_other_grids_take_the_polygon_route(tmp_path):
+    m = load_map(_ros(tmp_path, _random_raster(np.random.default_rng(4))), goal=(0.875, 3.5 - 0.875))
+    assert blocked_on(m, Grid.covering(m.bounds, 0.07)) is None
+    assert blocked_on(m.replace(obstacles=m.obstacles[:3]), Grid.covering(m.bounds, 0.05)) is None
+    coarse = build_dlm(m, resolution=0.1)
+    assert np.array_equal(
+        coarse.valid, build_dlm(m.replace(occupancy=None), resolution=0.1).valid
+    )
+
+
+def test_kernel_is_the_cells_the_footprint_touches():
+    """Against shapely: a cell offset is in the kernel exactly when the footprint meets the
+    closed cell square there."""
+    from shapely.geometry import box
+
+    fp = Footprint.polygon(FOOTPRINTS["triangle"]["polygon"])
+    for yaw in (0.0, 0.4, 2.0):
+        k = footprint_kernel(fp, yaw, 0.05)
+        n = k.shape[0] // 2
+        body = fp.geometry(0.0, 0.0, yaw)
+        for i in range(k.shape[0]):
+            for j in range(k.shape[1]):
+                x, y = (j - n) * 0.05, (n - i) * 0.05
+                cell = box(x - 0.025, y - 0.025, x + 0.025, y + 0.025)
+                assert bool(k[i, j]) == body.intersects(cell), (yaw, i, j)
+
+
+def test_groups_are_touching_cells():
+    blocked = np.zeros((6, 6), bool)
+    blocked[0, 0] = blocked[1, 1] = True  # corners touch: one obstacle
+    blocked[4, 3:6] = True
+    labels, boxes = obstacle_groups(blocked)
+    assert len(boxes) == 2 and labels[0, 0] == labels[1, 1] != labels[4, 4]
+    assert boxes.tolist() == [[0, 2, 0, 2], [4, 5, 3, 6]]
