@@ -19,7 +19,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
@@ -111,7 +110,8 @@ def _minkowski(shape: tuple, footprint: Footprint, yaw: float) -> list[Primitive
             prims.append(("poly", verts + q[0]))
             for i in range(len(verts)):
                 edge = np.array([verts[i], verts[(i + 1) % len(verts)]])
-                prims.append(("convex", convex_hull((edge[:, None, :] + q[None, :, :]).reshape(-1, 2))))
+                sums = (edge[:, None, :] + q[None, :, :]).reshape(-1, 2)
+                prims.append(("convex", convex_hull(sums)))
     return prims
 
 

@@ -283,7 +283,8 @@ def clearances(
         tasks += [(key, (mask, pieces, kernels[part::split])) for part in range(split)]
     done: dict = {}
     with ThreadPoolExecutor(threads) as pool:
-        for (key, _), best in zip(tasks, pool.map(best_clearance, [t for _, t in tasks])):
+        results = pool.map(best_clearance, [task for _, task in tasks])
+        for (key, _), best in zip(tasks, results, strict=True):
             done[key] = np.maximum(done[key], best) if key in done else best
     for (rows, cols, _), key in zip(windows, keys, strict=True):
         yield rows, cols, done[key]

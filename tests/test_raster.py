@@ -16,6 +16,7 @@ from dlmkit.maps import Footprint
 from dlmkit.raster import blocked_on, footprint_kernel, obstacle_groups
 
 DEPOT = Path(__file__).resolve().parents[1] / "examples" / "maps" / "nav2" / "depot.yaml"
+GOAL = (0.875, 3.5 - 0.875)  # the middle of the room that _random_raster keeps free
 LAYERS = ("valid", "distance", "odlm", "wdlm", "total")
 
 
@@ -72,8 +73,9 @@ FOOTPRINTS = {
     "pallet": {"rect": {"size": [1.2, 0.8]}},
     "disc": {"radius": 0.35},
     "triangle": {"polygon": [[0.5, 0.0], [-0.3, 0.35], [-0.3, -0.25]]},  # no symmetry
-    "ell": {"polygon": [[-0.4, -0.3], [0.5, -0.3], [0.5, 0.0], [0.0, 0.0], [0.0, 0.4],
-                        [-0.4, 0.4]]},  # fmt: skip
+    "ell": {
+        "polygon": [[-0.4, -0.3], [0.5, -0.3], [0.5, 0.0], [0.0, 0.0], [0.0, 0.4], [-0.4, 0.4]]
+    },  # fmt: skip
 }
 
 
@@ -91,7 +93,7 @@ def test_random_rasters_agree_with_polygons(tmp_path, shape, seed):
 
 
 def test_subdivided_grid_is_the_raster_repeated(tmp_path):
-    m = load_map(_ros(tmp_path, _random_raster(np.random.default_rng(3))), goal=(0.875, 3.5 - 0.875))
+    m = load_map(_ros(tmp_path, _random_raster(np.random.default_rng(3))), goal=GOAL)
     grid = Grid.covering(m.bounds, m.resolution)
     fine = Grid(grid.origin, grid.resolution / 3, (grid.shape[0] * 3, grid.shape[1] * 3))
     assert blocked_on(m, fine).shape == fine.shape
@@ -107,13 +109,11 @@ def test_subdivided_grid_is_the_raster_repeated(tmp_path):
 
 
 def test_other_grids_take_the_polygon_route(tmp_path):
-    m = load_map(_ros(tmp_path, _random_raster(np.random.default_rng(4))), goal=(0.875, 3.5 - 0.875))
+    m = load_map(_ros(tmp_path, _random_raster(np.random.default_rng(4))), goal=GOAL)
     assert blocked_on(m, Grid.covering(m.bounds, 0.07)) is None
     assert blocked_on(m.replace(obstacles=m.obstacles[:3]), Grid.covering(m.bounds, 0.05)) is None
     coarse = build_dlm(m, resolution=0.1)
-    assert np.array_equal(
-        coarse.valid, build_dlm(m.replace(occupancy=None), resolution=0.1).valid
-    )
+    assert np.array_equal(coarse.valid, build_dlm(m.replace(occupancy=None), resolution=0.1).valid)
 
 
 def test_kernel_is_the_cells_the_footprint_touches():
