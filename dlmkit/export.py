@@ -78,8 +78,24 @@ _TITLES = {
 def _draw_map(ax, dlm: DifficultyMap) -> None:
     m = dlm.map
     b = np.vstack([m.boundary, m.boundary[:1]])
-    ax.plot(b[:, 0], b[:, 1], color="black", lw=1.5)
-    for o in m.obstacles:
+    ax.plot(b[:, 0], b[:, 1], color="black", lw=1.0)
+    if m.occupancy is not None:  # a raster map: its blocked cells, drawn as cells
+        from matplotlib.colors import ListedColormap
+
+        occ = m.occupancy
+        h, w = occ.blocked.shape
+        (ox, oy), r = occ.origin, occ.resolution
+        shade = np.ma.masked_where(~occ.blocked, np.ones(occ.blocked.shape))
+        ax.imshow(
+            shade,
+            extent=(ox, ox + w * r, oy, oy + h * r),
+            origin="upper",
+            cmap=ListedColormap(["0.35"]),
+            vmin=0,
+            vmax=1,
+            interpolation="nearest",
+        )
+    for o in m.obstacles if m.occupancy is None else ():
         if o.is_circle:
             t = np.linspace(0, 2 * math.pi, 65)
             xy = np.c_[o.center[0] + o.radius * np.cos(t), o.center[1] + o.radius * np.sin(t)]
@@ -97,19 +113,47 @@ def _draw_map(ax, dlm: DifficultyMap) -> None:
     )
 
 
+def layout(aspect: float, panels: int) -> tuple[int, int, bool]:
+    """(rows, columns, colour bars below) of a figure of ``panels`` maps of width/height
+    ``aspect``: the grid whose overall shape is nearest 3:2, colour bars below wide maps and
+    beside tall ones.
+
+    Examples
+    --------
+    >>> layout(2.0, 3), layout(0.3, 3), layout(0.8, 1)
+    ((2, 2, True), (1, 3, False), (1, 1, False))
+    """
+    best = min(
+        range(1, panels + 1),
+        key=lambda r: abs(math.log(math.ceil(panels / r) * aspect / r / 1.5)),
+    )
+    return best, math.ceil(panels / best), aspect >= 1.3
+
+
 def figure(dlm: DifficultyMap, layers: tuple[str, ...] = ("total",), cmap: str = "viridis"):
-    """A matplotlib figure of some layers, side by side (Agg backend, no screen needed)."""
+    """A matplotlib figure of some layers (Agg backend, no screen needed), laid out for the
+    map's shape by :func:`layout`."""
+    import textwrap
+
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    n = len(layers)
     (x0, x1, y0, y1) = dlm.grid.extent
-    width = 4.2 * n * max((x1 - x0) / (y1 - y0), 0.5)
-    fig, axes = plt.subplots(1, n, figsize=(width + 1.0, 5.0), squeeze=False, layout="constrained")
+    aspect = (x1 - x0) / (y1 - y0)
+    rows, cols, below = layout(aspect, len(layers))
+    # each panel's map fits 6 x 4.5 inches; the figure stays within 16 x 12 inches
+    pw = min(6.0, 4.5 * aspect, 15.0 / cols, 11.0 * aspect / rows)
+    ph = pw / aspect
+    bar = 0.9 if below else 1.3  # room for a colour bar and its label
+    size = (cols * (pw + (0 if below else bar)) + 0.6, rows * (ph + 0.9 + (bar if below else 0)))
+    fig, axes = plt.subplots(rows, cols, figsize=size, squeeze=False, layout="constrained")
+    fig.get_layout_engine().set(h_pad=0.08, w_pad=0.08)
     colours = matplotlib.colormaps[cmap].with_extremes(bad="0.88")
-    for ax, name in zip(axes[0], layers, strict=True):
+    for ax in axes.flat[len(layers) :]:
+        ax.set_axis_off()
+    for ax, name in zip(axes.flat, layers, strict=False):
         data = np.ma.masked_invalid(dlm.layer(name))
         im = ax.imshow(
             data,
@@ -121,16 +165,24 @@ def figure(dlm: DifficultyMap, layers: tuple[str, ...] = ("total",), cmap: str =
             interpolation="nearest",
         )
         _draw_map(ax, dlm)
-        ax.set_title(_TITLES.get(name, name))
+        ax.set_title("\n".join(textwrap.wrap(_TITLES.get(name, name), max(12, int(pw * 10)))))
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_aspect("equal")
-        fig.colorbar(im, ax=ax, shrink=0.8, label="difficulty (0 easy, 1 hard)")
+        fig.colorbar(
+            im,
+            ax=ax,
+            shrink=0.8,
+            label="difficulty (0 easy, 1 hard)",
+            location="bottom" if below else "right",
+            aspect=30 if below else 20,
+        )
     o = dlm.options
-    fig.suptitle(
+    title = (
         f"{dlm.map.name}: planner {o.planner}, {dlm.resolution:g} m cells, "
         f"footprint {o.footprint}; grey = not a valid start"
     )
+    fig.suptitle("\n".join(textwrap.wrap(title, max(30, int(size[0] * 9)))))
     return fig
 
 
