@@ -599,7 +599,10 @@ def occupancy_from_ros(
     out[occ < free_thresh] = 0
     if mode == "scale":
         mid = (occ <= occupied_thresh) & (occ >= free_thresh)
-        out[mid] = np.rint((occ[mid] - free_thresh) / (occupied_thresh - free_thresh) * 100.0)
+        span = occupied_thresh - free_thresh
+        # equal thresholds leave only occ == threshold in between: call it occupied (Nav2
+        # divides by zero there)
+        out[mid] = np.rint((occ[mid] - free_thresh) / span * 100.0) if span > 0 else 100
         if alpha is not None:
             out[alpha < 255.0] = -1
     return out

@@ -143,6 +143,19 @@ def test_occupancy_thresholds_like_nav2():
     assert tri[0].tolist() == [0, -1]  # alpha is averaged in (inverted) in trinary mode
 
 
+def test_scale_mode_with_equal_thresholds_is_occupied_not_nan():
+    """Found by the property tests: Nav2's formula divides by zero when the thresholds are
+    equal; the cell exactly at the threshold is called occupied."""
+    import warnings
+
+    img = np.array([[0, 128, 254]], np.uint8)
+    t = 1.0 - 128 / 255
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        occ = occupancy_from_ros(img, negate=False, occupied_thresh=t, free_thresh=t, mode="scale")
+    assert occ.tolist() == [[100, 100, 0]]
+
+
 def _ros_map(tmp_path, img, **meta):
     cv2.imwrite(str(tmp_path / "room.pgm"), img)
     data = {
