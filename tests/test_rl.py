@@ -491,6 +491,22 @@ def test_resume_needs_a_checkpoint_and_a_new_run_needs_an_empty_dir(tmp_path):
         train(cfg, tmp_path / "run", env_factory=fake_factory(), starts=LineStarts())
 
 
+def test_a_run_stopped_before_its_first_checkpoint_resumes_from_zero(tmp_path):
+    cfg = small_config(episodes=6, checkpoint_every=4)
+    whole = tmp_path / "whole"
+    train(cfg, whole, env_factory=fake_factory(), starts=LineStarts())
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    cfg.save(cut / "config.json")  # what a run killed during its first episodes leaves
+    (cut / "log.csv").write_text((whole / "log.csv").read_text().splitlines()[0] + "\n1,junk\n")
+    train(None, cut, resume=True, env_factory=fake_factory(), starts=LineStarts())
+    drop = {"wall_time"}
+    a, b = read_log(whole / "log.csv"), read_log(cut / "log.csv")
+    assert [{k: v for k, v in r.items() if k not in drop} for r in a] == [
+        {k: v for k, v in r.items() if k not in drop} for r in b
+    ]
+
+
 def test_several_envs_and_logged_instruments(tmp_path):
     cfg = small_config(
         episodes=12,

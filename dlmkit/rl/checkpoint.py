@@ -177,7 +177,8 @@ def prepare_run_dir(
     config: DQNConfig | None, out: Path, resume: bool, episodes: int | None, changes: dict[str, Any]
 ) -> tuple[DQNConfig, int | None]:
     """Create or check the run directory; on resume, the saved config (with ``episodes`` and
-    ``changes`` applied) and the episode count of its checkpoint. A new run's config is not
+    ``changes`` applied) and the episode count of its checkpoint (0 for a run stopped before
+    its first one, which then starts again). A new run's config is not
     written here: a run that fails to start leaves no ``config.json`` behind."""
     cfg_path = out / "config.json"
     if resume:
@@ -199,6 +200,8 @@ def prepare_run_dir(
         if new != saved:
             saved = new
             saved.save(cfg_path)
+        if not (out / "checkpoint.pt").exists():
+            return saved, 0  # stopped before its first checkpoint: it starts again from zero
         keep = int(read_checkpoint(out / "checkpoint.pt")["stats"]["episode"])
         return saved, keep
     if config is None:

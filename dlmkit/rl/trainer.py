@@ -147,6 +147,7 @@ def train(
     """
     out = Path(out)
     config, keep = prepare_run_dir(config, out, resume, episodes, changes or {})
+    resume = resume and (out / "checkpoint.pt").exists()  # else it starts again from zero
     set_threads(config.threads)
     run = _Run(config, out, env_factory, starts, curriculum, resume)
     if not resume:
