@@ -223,6 +223,44 @@ def accuracy() -> None:
             print(f"  {label:<13} {res:>4} m: " + "; ".join(parts))
 
 
+def aisle_accuracy() -> None:
+    """Relative error of the default planner against ``exact`` on a store with narrow aisles."""
+    import numpy as np
+
+    from dlmkit import map_from_dict
+    from dlmkit.cspace import build_cspace
+    from dlmkit.grid import Grid
+    from dlmkit.planners import distance_field
+
+    sys.path.insert(0, str(ROOT))
+    from tests.conftest import aisle_map_dict
+
+    pallet = {"rect": {"size": [1.2, 0.8]}}
+    for res, aisle, footprint, label in (
+        (0.05, 0.6, None, "disc r 0.2"),
+        (0.02, 0.6, None, "disc r 0.2"),
+        (0.05, 1.0, None, "disc r 0.2"),
+        (0.05, 1.2, pallet, "pallet"),
+        (0.02, 1.2, pallet, "pallet"),
+    ):
+        m = map_from_dict(aisle_map_dict(res, aisle, footprint))
+        cs = build_cspace(m, Grid.covering(m.bounds, res), m.object, wall_band=0.0)
+        t = time.perf_counter()
+        fmm = distance_field("fmm", m, cs)
+        t_fmm = time.perf_counter() - t
+        t = time.perf_counter()
+        exact = distance_field("exact", m, cs)
+        t_exact = time.perf_counter() - t
+        xs, ys = cs.grid.centers()
+        far = np.hypot(xs[None, :] - m.goal[0], ys[:, None] - m.goal[1]) > 0.5
+        keep = np.isfinite(exact) & np.isfinite(fmm) & far
+        rel = np.abs(fmm[keep] - exact[keep]) / exact[keep]
+        print(
+            f"  {aisle} m aisles, {label:<10} {res:>4} m: fmm mean {100 * rel.mean():.2f} % "
+            f"max {100 * rel.max():.2f} % ({t_fmm:.2f} s; exact {t_exact:.2f} s)"
+        )
+
+
 def run(name: str, arg: str) -> dict:
     out = subprocess.run(
         [sys.executable, __file__, "--one", name, arg],
@@ -245,6 +283,8 @@ def main() -> None:
 
     print("== accuracy against analytic geodesics (8 m x 6 m room, disc footprint r = 0.2 m)")
     accuracy()
+    print("== accuracy against exact geodesics: 9 m x 8 m store with narrow aisles")
+    aisle_accuracy()
     print("== warehouse, 5 cm: DDLM by one Dijkstra vs the paper's A* from every cell")
     astar = run("astar", "0.05")
     grid = run("ddlm", "grid:0.05")

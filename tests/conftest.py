@@ -54,3 +54,23 @@ def polygon_map_dict() -> dict:
 @pytest.fixture(scope="session")
 def polygon_map():
     return map_from_dict(polygon_map_dict(), source="polygons")
+
+
+def aisle_map_dict(resolution: float, aisle: float = 0.6, footprint: dict | None = None) -> dict:
+    """A 9 m x 8 m store: rows of 4 m x 1 m shelves with ``aisle``-wide aisles between them,
+    their ends staggered, a slanted board and a pillar, the goal in the far corner."""
+    obstacles, y, k = [], 0.8, 0
+    while y + 1.0 < 7.2:
+        x0 = 0.8 if k % 2 == 0 else 1.8
+        obstacles.append({"rect": {"center": [x0 + 2.0, y + 0.5], "size": [4.0, 1.0]}})
+        y, k = y + 1.0 + aisle, k + 1
+    obstacles.append({"rect": {"center": [6.8, 4.0], "size": [0.4, 3.0], "angle_deg": 20}})
+    obstacles.append({"circle": {"center": [7.6, 1.5], "radius": 0.35}})
+    return {
+        "name": f"aisles-{aisle:g}",
+        "resolution": resolution,
+        "boundary": {"rect": [0, 0, 9, 8]},
+        "obstacles": obstacles,
+        "goal": [8.3, 7.2],
+        "object": footprint or {"radius": 0.2},
+    }

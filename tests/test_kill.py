@@ -16,6 +16,8 @@ import pytest
 pytest.importorskip("torch")
 pytest.importorskip("pymunk")
 
+from dlmkit.experiments.sweep import _running  # noqa: E402
+
 from .test_rl import TINY  # noqa: E402
 
 KILLS = 10
@@ -27,18 +29,49 @@ def _dlmkit(*args) -> list[str]:
     return [sys.executable, "-m", "dlmkit", *map(str, args)]
 
 
-def _kill_loop(command, done, seed: int) -> int:
-    """Run ``command()`` and SIGKILL it after a random time, KILLS times; then run it to the
-    end. Returns how many of the kills hit a running process."""
+def _rows(logs) -> int:
+    total = 0
+    for log in logs:
+        try:
+            total += max(0, len(log.read_text().splitlines()) - 1)
+        except OSError:
+            pass
+    return total
+
+
+def _no_orphans(folders) -> None:
+    """No worker of a killed sweep goes on training: every claim left names a dead process."""
+    time.sleep(0.5)
+    for f in folders:
+        try:
+            pid = json.loads((f / "CLAIM").read_text())["pid"]
+        except (OSError, ValueError, KeyError):
+            continue
+        assert not _running(pid), f"{f.name}: worker {pid} outlived its sweep"
+
+
+def _kill_loop(command, done, logs, episodes: int, seed: int, after_kill=None) -> int:
+    """Run ``command()`` and SIGKILL it, KILLS times: twice during start-up, then each time
+    the logs have grown to a random number of episodes (and a random fraction of a second
+    more); then run it to the end. Returns how many kills hit a running process."""
     rng = np.random.default_rng(seed)
+    marks = np.sort(rng.integers(1, episodes, KILLS))
     hits = 0
-    for _ in range(KILLS):
-        proc = subprocess.Popen(command(), stderr=subprocess.PIPE, text=True)
-        time.sleep(float(rng.uniform(1.5, 6.0)))  # start-up (imports, DLM) is about 2 s
+    for k in range(KILLS):
+        proc = subprocess.Popen(command(), stderr=subprocess.DEVNULL)
+        if k < 2:
+            time.sleep(float(rng.uniform(0.2, 1.5)))
+        else:
+            give_up = time.monotonic() + 120
+            while proc.poll() is None and _rows(logs) < marks[k] and time.monotonic() < give_up:
+                time.sleep(0.05)
+            time.sleep(float(rng.uniform(0.0, 0.3)))
         if proc.poll() is None:
             proc.send_signal(signal.SIGKILL)
             hits += 1
         proc.wait()
+        if after_kill is not None:
+            after_kill()
         if done():
             break
     last = subprocess.run(command(), capture_output=True, text=True, timeout=600)
@@ -50,15 +83,15 @@ def test_training_killed_ten_times_loses_nothing(tmp_path):
     m = tmp_path / "tiny.yaml"
     m.write_text(TINY)
     out = tmp_path / "run"
-    episodes = 40
+    episodes = 60
     first = _dlmkit("train", "--map", m, "--episodes", episodes, "--seed", 3, "--out", out, *SMALL)
     again = _dlmkit("train", "--resume", out, "--no-progress")
 
     def command():  # killed before it wrote its config, the run is started again, as a user would
         return again if (out / "config.json").exists() else first
 
-    hits = _kill_loop(command, lambda: (out / "policy.pt").exists(), seed=0)
-    assert hits >= 5  # most kills landed while it was training
+    hits = _kill_loop(command, lambda: (out / "policy.pt").exists(), [out / "log.csv"], episodes, 0)
+    assert hits >= 8  # the kills landed while it ran
     with open(out / "log.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert [int(r["episode"]) for r in rows] == list(range(1, episodes + 1))
@@ -76,7 +109,9 @@ def test_sweep_killed_ten_times_loses_nothing(tmp_path):
     args += [a for a in SMALL if a != "--no-progress"] + ["--no-progress"]
     cmd = _dlmkit(*args)
     runs = [out / f"tuned-{p}-s{s}" for p in ("NC", "BAND:0:0.5") for s in (0, 1)]
-    _kill_loop(lambda: cmd, lambda: all((r / "eval.json").exists() for r in runs), seed=1)
+    done = lambda: all((r / "eval.json").exists() for r in runs)  # noqa: E731
+    logs = [r / "log.csv" for r in runs]
+    assert _kill_loop(lambda: cmd, done, logs, 4 * 12, 1, lambda: _no_orphans(runs)) >= 8
     for r in runs:
         with open(r / "log.csv", newline="") as fh:
             assert [int(row["episode"]) for row in csv.DictReader(fh)] == list(range(1, 13))

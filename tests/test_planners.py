@@ -154,3 +154,24 @@ def test_fmm_without_scikit_fmm_says_what_to_install(monkeypatch):
     with pytest.raises(PlanningError, match="pip install scikit-fmm.*C\\+\\+ compiler"):
         build_dlm(m)
     assert build_dlm(m, planner="grid").valid.any()
+
+
+@pytest.mark.parametrize(
+    "res, aisle, footprint",
+    [(0.05, 0.6, None), (0.02, 0.6, None), (0.05, 1.2, {"rect": {"size": [1.2, 0.8]}})],
+)
+def test_fmm_on_narrow_aisles_against_exact_geodesics(res, aisle, footprint):
+    """The default planner within 0.3 % mean and 1.5 % max of the exact geodesic (cells more
+    than 0.5 m from the goal) on 0.6-1.2 m aisles, for a disc and for the pallet."""
+    from .conftest import aisle_map_dict
+
+    m = map_from_dict(aisle_map_dict(res, aisle, footprint))
+    cs = build_cspace(m, Grid.covering(m.bounds, res), m.object, wall_band=0.0)
+    exact, fmm = distance_field("exact", m, cs), distance_field("fmm", m, cs)
+    assert np.array_equal(np.isfinite(exact), np.isfinite(fmm))
+    xs, ys = cs.grid.centers()
+    far = np.hypot(xs[None, :] - m.goal[0], ys[:, None] - m.goal[1]) > 0.5
+    keep = np.isfinite(exact) & far
+    rel = np.abs(fmm[keep] - exact[keep]) / exact[keep]
+    assert keep.sum() > 5000
+    assert rel.mean() <= 0.003 and rel.max() <= 0.015, (rel.mean(), rel.max())

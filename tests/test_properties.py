@@ -17,6 +17,7 @@ import cv2
 import numpy as np
 import pytest
 import shapely
+import shapely.affinity
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
@@ -37,38 +38,54 @@ settings.load_profile(os.environ.get("DLMKIT_PROPERTIES", "ci"))
 RES = 0.1
 GOAL = (1.0, 1.0)
 
+
+def floats(low: float, high: float):
+    # no subnormals: a library loaded by other tests may run the FPU with flush-to-zero
+    return st.floats(low, high, allow_nan=False, allow_subnormal=False)
+
+
 # --------------------------------------------------------------------------- generated maps
 
-coord = st.floats(0.4, 5.6, allow_nan=False)
+coord = floats(0.4, 5.6)
 
 
 @st.composite
 def obstacles(draw):
     kind = draw(st.sampled_from(["rect", "circle", "polygon"]))
-    cx, cy = draw(coord), draw(st.floats(0.4, 4.6))
+    cx, cy = draw(coord), draw(floats(0.4, 4.6))
     if kind == "rect":
-        size = [draw(st.floats(0.1, 1.5)), draw(st.floats(0.1, 1.5))]
-        return {"rect": {"center": [cx, cy], "size": size, "angle_deg": draw(st.floats(0, 180))}}
+        size = [draw(floats(0.1, 1.5)), draw(floats(0.1, 1.5))]
+        return {"rect": {"center": [cx, cy], "size": size, "angle_deg": draw(floats(0, 180))}}
     if kind == "circle":
-        return {"circle": {"center": [cx, cy], "radius": draw(st.floats(0.05, 0.7))}}
+        return {"circle": {"center": [cx, cy], "radius": draw(floats(0.05, 0.7))}}
     # a triangle, counter-clockwise or not (the reader orders it)
-    pts = [[cx + draw(st.floats(-0.8, 0.8)), cy + draw(st.floats(-0.8, 0.8))] for _ in range(3)]
+    pts = [[cx + draw(floats(-0.8, 0.8)), cy + draw(floats(-0.8, 0.8))] for _ in range(3)]
     area = shapely.Polygon(pts).area
     assume(area > 0.02)
     return {"polygon": pts}
+
+
+def _geometry(o: dict):
+    """Shapely geometry of a generated obstacle, as the map reader builds it."""
+    if "circle" in o:
+        return shapely.Point(o["circle"]["center"]).buffer(o["circle"]["radius"])
+    if "polygon" in o:
+        return shapely.Polygon(o["polygon"])
+    r = o["rect"]
+    (cx, cy), (a, b) = r["center"], r["size"]
+    box = shapely.box(cx - a / 2, cy - b / 2, cx + a / 2, cy + b / 2)
+    return shapely.affinity.rotate(box, r["angle_deg"], origin=(cx, cy))
 
 
 @st.composite
 def maps(draw):
     footprint = draw(
         st.one_of(
-            st.builds(lambda r: {"radius": r}, st.floats(0.1, 0.35)),
-            st.builds(
-                lambda a, b: {"rect": {"size": [a, b]}}, st.floats(0.2, 0.9), st.floats(0.2, 0.6)
-            ),
+            st.builds(lambda r: {"radius": r}, floats(0.1, 0.35)),
+            st.builds(lambda a, b: {"rect": {"size": [a, b]}}, floats(0.2, 0.9), floats(0.2, 0.6)),
         )
     )
-    notch = draw(st.floats(0.0, 2.0))  # 0: a rectangle; else the top-right corner cut off
+    notch = draw(floats(0.0, 2.0))  # 0: a rectangle; else the top-right corner cut off
     boundary = (
         {"rect": [0, 0, 6, 5]}
         if notch < 0.3
@@ -76,21 +93,7 @@ def maps(draw):
     )
     items = draw(st.lists(obstacles(), max_size=4))
     reach = 1.2  # keep the goal's neighbourhood clear, so that the footprint fits there
-    keep = [
-        o
-        for o in items
-        if map_from_dict(
-            {
-                "resolution": RES,
-                "boundary": {"rect": [0, 0, 6, 5]},
-                "obstacles": [o],
-                "goal": [5, 4],
-            }  # fmt: skip
-        )
-        .obstacles[0]
-        .geometry.distance(shapely.Point(GOAL))
-        > reach
-    ]
+    keep = [o for o in items if _geometry(o).distance(shapely.Point(GOAL)) > reach]
     return map_from_dict(
         {
             "name": "generated",
@@ -166,8 +169,8 @@ def ros_maps(draw, tmp):
     img[rng.random((h, w)) < 0.85] = 254  # mostly free space
     negate = draw(st.booleans())
     img[2:16, 2:16] = 0 if negate else 254  # free for any threshold but the degenerate ones
-    free_t = draw(st.floats(0.0, 1.0))
-    occ_t = draw(st.floats(free_t, 1.0))
+    free_t = draw(floats(0.0, 1.0))
+    occ_t = draw(floats(free_t, 1.0))
     mode = draw(st.sampled_from(["trinary", "scale", "raw"]))
     cv2.imwrite(str(tmp / "m.pgm"), img)
     (tmp / "m.yaml").write_text(
@@ -189,7 +192,7 @@ def test_ros_images_raster_route_equals_polygons(tmp_path, data):
         event(f"refused: {type(e).__name__}")
         return
     event("compared")
-    slow = build_dlm(m.replace(occupancy=None), wall_band=0.1)
+    slow = build_dlm(m.replace(occupancy=None), wall_band=0.1, planner_options={"subdivide": 1})
     free = m.occupancy.blocked == 0
     assert len(m.obstacles) > 0 or free.all()
     for name in ("valid", "distance", "odlm", "total"):

@@ -59,11 +59,15 @@ def _same(a, b, exact: bool = True) -> None:
     assert np.array_equal(a.cspace.near_wall, b.cspace.near_wall)
 
 
+# a polygon map marches on finer cells than a raster map by default: compare like with like
+SAME = {"planner_options": {"subdivide": 1}}
+
+
 def test_depot_raster_route_equals_polygon_route():
     m = load_map(DEPOT, goal=(5.0, 7.5))
     assert blocked_on(m, Grid.covering(m.bounds, m.resolution)) is not None
     fast = build_dlm(m, wall_band=0.3)
-    slow = build_dlm(m.replace(occupancy=None), wall_band=0.3)
+    slow = build_dlm(m.replace(occupancy=None), wall_band=0.3, **SAME)
     assert blocked_on(slow.map, slow.grid) is None
     _same(fast, slow)
     assert fast.valid.sum() > 100_000
@@ -85,7 +89,7 @@ def test_random_rasters_agree_with_polygons(tmp_path, shape, seed):
     rng = np.random.default_rng(seed)
     path = _ros(tmp_path, _random_raster(rng), origin=(-1.3, 0.7))
     m = load_map(path, goal=(-1.3 + 0.875, 0.7 + 3.5 - 0.875), object=FOOTPRINTS[shape])
-    options = dict(wall_band=[0.05, 0.0][seed], orientations=[16, 7][seed])
+    options = dict(wall_band=[0.05, 0.0][seed], orientations=[16, 7][seed], **SAME)
     if seed:  # the continuous obstacle layer: float sums, added up group by group
         options["obstacle_layer"] = "clearance"
     fast, slow = build_dlm(m, **options), build_dlm(m.replace(occupancy=None), **options)
@@ -100,10 +104,11 @@ def test_subdivided_grid_is_the_raster_repeated(tmp_path):
     a = build_cspace(m, fine, m.object, 8, wall_band=0.0)
     b = build_cspace(m.replace(occupancy=None), fine, m.object, 8, wall_band=0.0)
     assert np.array_equal(a.free_by_yaw, b.free_by_yaw)
-    # the fast-marching planner marches on that finer grid at 5 cm: the same distances
+    # the fast-marching planner on that finer grid: the same distances by both routes
+    three = {"planner_options": {"subdivide": 3}}
     assert np.array_equal(
-        build_dlm(m, planner="fmm").distance,
-        build_dlm(m.replace(occupancy=None), planner="fmm").distance,
+        build_dlm(m, **three).distance,
+        build_dlm(m.replace(occupancy=None), **three).distance,
         equal_nan=True,
     )
 

@@ -249,8 +249,9 @@ def test_empty_band_error_names_band_layer_and_range(world):
     assert lo > 0  # no valid cell sits exactly on the goal at this resolution
     with pytest.raises(SamplingError, match=r"band \[0, 1e-06\) of layer 'ddlm'.*values in \["):
         s.sample(0.0, 1e-6)
+    n = int(dlm.valid.sum())  # cell of rank p has quantile p / n: none lies in this band
     with pytest.raises(SamplingError, match="quantile band"):
-        s.sample(0.5, 0.5 + 1e-7, mode="quantile")
+        s.sample((n // 2 + 0.25) / n, (n // 2 + 0.5) / n, mode="quantile")
     with pytest.raises(ConfigError, match="low < high"):
         s.sample(0.5, 0.2)
     with pytest.raises(ConfigError, match="layer"):

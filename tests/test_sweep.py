@@ -8,6 +8,7 @@ import os
 import socket
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -56,6 +57,21 @@ def test_a_dead_workers_claim_is_taken_over(tmp_path):
     assert out["done"] == [str(tmp_path / "run")]
     assert (tmp_path / "run" / "eval.json").exists() and not (tmp_path / "run" / "CLAIM").exists()
     assert os.getpid()  # the sweep ran in this process
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_killed_workers_claim_is_taken_over_before_it_is_reaped(tmp_path):
+    """The workers of a killed sweep linger as zombies until someone reaps them; their claims
+    are stale all the same."""
+    zombie = subprocess.Popen([sys.executable, "-c", "pass"])
+    while open(f"/proc/{zombie.pid}/stat").read().rsplit(")", 1)[1].split()[0] != "Z":
+        time.sleep(0.01)  # exited, not yet waited for
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "CLAIM").write_text(
+        json.dumps({"host": socket.gethostname(), "pid": zombie.pid, "since": 0})
+    )
+    assert Claim(tmp_path / "run").acquire()
+    zombie.wait()
 
 
 def test_table4_sweeps_a_grid_of_overrides(tmp_path):

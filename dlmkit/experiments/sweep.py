@@ -81,15 +81,28 @@ class Claim:
         if holder.get("host") != socket.gethostname():
             return False  # another machine's process: cannot tell, so leave it
         try:
-            os.kill(int(holder["pid"]), 0)
-        except ProcessLookupError:
-            return True
-        except (PermissionError, KeyError, ValueError, TypeError):
+            return not _running(int(holder["pid"]))
+        except (KeyError, ValueError, TypeError):
             return False
-        return False
 
     def release(self) -> None:
         self.path.unlink(missing_ok=True)
+
+
+def _running(pid: int) -> bool:
+    """Whether a process of this machine is alive; a zombie (killed, not yet reaped by its
+    new parent, as happens to the workers of a killed sweep) is not."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True  # no /proc (not Linux): alive as far as we can tell
 
 
 def finished(spec: RunSpec) -> bool:
@@ -133,6 +146,18 @@ def run_one(spec: RunSpec, threads: int = 1) -> str:
         return "done"
     finally:
         claim.release()
+
+
+def _die_with_parent(parent: int) -> None:
+    """Pool workers end with their sweep (Linux): a sweep that is killed leaves no run
+    training unseen; its claims then name dead processes, and the next sweep resumes them."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    if os.getppid() != parent:  # the sweep died before the line above ran
+        os._exit(1)
 
 
 def run_sweep(
@@ -196,7 +221,9 @@ def run_sweep(
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn")  # no torch or pymunk state forked into workers
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(
+        max_workers=jobs, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)
+    ) as pool:
         pending: dict[Future, tuple[RunSpec, float]] = {}
         queue = list(todo)
         while queue or pending:

@@ -3,9 +3,10 @@
 The front starts on a small circle around the goal and travels at unit speed through the free
 cells only, so its arrival time is the geodesic distance up to the discretisation error. That
 error is largest just behind obstacles, where the front wraps the staircase outline of a
-rasterised C-obstacle; it shrinks with the cell size, so on coarse grids the front marches on a
-finer grid (an odd subdivision, so that every coarse cell centre is a fine cell centre) and the
-field is read back at the coarse centres.
+rasterised C-obstacle; it shrinks in proportion to the marching cell, so the front marches on
+cells of at most 1 cm (an odd subdivision of the grid, so that every cell centre is a fine cell
+centre) while that grid stays within 4 million cells, and the field is read back at the
+centres. An occupancy-grid map's obstacles are its own cells: it marches on them.
 """
 
 from __future__ import annotations
@@ -22,14 +23,15 @@ from ..cspace import CSpace, build_cspace
 from ..errors import ConfigError
 from ..grid import Grid
 from ..maps import Map
+from ..raster import blocked_on
 from .grid import goal_cell
 
 __all__ = ["distance_field", "reachable", "subdivision"]
 
 #: Cell size (m) at or below which the marching grid needs no subdivision.
-FINE_CELL = 0.02
+FINE_CELL = 0.01
 #: Largest number of cells of a subdivided marching grid.
-MAX_FINE_CELLS = 1_500_000
+MAX_FINE_CELLS = 4_000_000
 
 
 def reachable(free: np.ndarray, cell: tuple[int, int]) -> np.ndarray:
@@ -45,7 +47,7 @@ def subdivision(grid: Grid, fine_cell: float = FINE_CELL, max_cells: int = MAX_F
     Examples
     --------
     >>> subdivision(Grid((0, 0), 0.05, (150, 120))), subdivision(Grid((0, 0), 0.01, (750, 600)))
-    (3, 1)
+    (5, 1)
     """
     k = 1
     while grid.resolution / k > fine_cell * (1 + 1e-9):
@@ -102,7 +104,7 @@ def distance_field(
         exact distance is added back).
     subdivide : int, optional
         Odd number of marching cells per grid cell side; by default :func:`subdivision`
-        (3 at 5 cm, 1 at 2 cm and finer).
+        (5 at 5 cm, 3 at 2 cm, 1 at 1 cm and finer), and 1 on an occupancy grid's own cells.
 
     Examples
     --------
@@ -117,7 +119,10 @@ def distance_field(
     True
     """
     goal_cell(m, cs)  # a clear error when the footprint does not fit at the goal
-    k = subdivision(cs.grid) if subdivide is None else subdivide
+    if subdivide is not None:
+        k = subdivide
+    else:
+        k = 1 if blocked_on(m, cs.grid) is not None else subdivision(cs.grid)
     if not (isinstance(k, int) and k >= 1 and k % 2 == 1):
         raise ConfigError(f"planner fmm: subdivide must be an odd positive integer, got {k!r}")
     if order not in (1, 2):
