@@ -130,7 +130,7 @@ def run_one(spec: RunSpec, threads: int = 1) -> str:
 
         d = Path(spec.folder)
         if not (d / "policy.pt").exists():
-            if (d / "checkpoint.pt").exists():
+            if (d / "config.json").exists():  # started before: from its checkpoint, or zero
                 train(None, d, resume=True)
             else:
                 train(DQNConfig.from_dict(spec.config), d)
