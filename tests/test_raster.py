@@ -71,6 +71,11 @@ def test_depot_raster_route_equals_polygon_route():
     assert blocked_on(slow.map, slow.grid) is None
     _same(fast, slow)
     assert fast.valid.sum() > 100_000
+    # touching cell rectangles are one obstacle in both routes (float rounding once split
+    # the polygon route's 131 groups into 252, each counted in the rings)
+    from dlmkit.dlm import _obstacle_groups
+
+    assert len(_obstacle_groups(m.obstacles)) == len(obstacle_groups(m.occupancy.blocked)[1])
 
 
 FOOTPRINTS = {
