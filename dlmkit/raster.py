@@ -149,6 +149,30 @@ def _extent(footprint: Footprint, yaw: float) -> tuple[float, float, float, floa
     return v[:, 0].min(), v[:, 0].max(), v[:, 1].min(), v[:, 1].max()
 
 
+def _common_disc(src: np.ndarray, kernels: list[np.ndarray]):
+    """Split the kernels into the disc of offsets that all of them hold and the rest.
+
+    Dilation distributes over a union of kernels, and a disc's dilation is a threshold of the
+    exact distance transform, so the cells within the disc of a blocked cell (the outside
+    counting as blocked) come from one transform, and each yaw dilates by its rim alone.
+
+    Returns
+    -------
+    (near, rims) : ndarray of shape (H, W), bool, and list of kernels
+    """
+    n = kernels[0].shape[0] // 2
+    i, j = np.mgrid[-n : n + 1, -n : n + 1]
+    d2 = i * i + j * j
+    # the nearest offset outside some kernel (the array's edge bounds them all)
+    outside = min([(n + 1) ** 2] + [int(d2[k == 0].min()) for k in kernels if (k == 0).any()])
+    disc = d2 < outside  # offsets (integer squared lengths) inside every kernel
+    pad = n + 1
+    padded = cv2.copyMakeBorder(src, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=1)
+    dist = cv2.distanceTransform(1 - padded, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[pad:-pad, pad:-pad]
+    near = dist.astype(np.float64) ** 2 < outside - 0.5  # squared lengths are integers
+    return near, [np.where(disc, 0, k).astype(np.uint8) for k in kernels]
+
+
 def raster_cspace(
     blocked: np.ndarray, grid: Grid, footprint: Footprint, yaws: np.ndarray, wall_band: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -164,10 +188,14 @@ def raster_cspace(
     xs, ys = grid.centers()
     x0, x1, y0, y1 = grid.extent
     tol = _TOL * grid.resolution
+    kernels = [footprint_kernel(footprint, yaw, grid.resolution) for yaw in yaws]
+    near, rims = _common_disc(src, kernels)
     free_by_yaw = np.empty((len(yaws), *grid.shape), bool)
     away = np.zeros(grid.shape, bool)
     for k, yaw in enumerate(yaws):
-        free_by_yaw[k] = _dilate(src, footprint_kernel(footprint, yaw, grid.resolution), 1) == 0
+        free_by_yaw[k] = ~near
+        if rims[k].any():  # (OpenCV reads an empty kernel as its default 3 x 3)
+            free_by_yaw[k] &= _dilate(src, rims[k], 1) == 0
         if wall_band > 0:
             lo_x, hi_x, lo_y, hi_y = _extent(footprint, yaw)
             cols = (xs + lo_x - x0 > wall_band + tol) & (x1 - xs - hi_x > wall_band + tol)
