@@ -142,11 +142,16 @@ def test_free_cells_and_samples_agree_with_shapely(m, seed):
     blocked = m.obstacle_union() if m.obstacles else shapely.GeometryCollection()
     if m.object.is_disc:  # exact: a disc fits where its centre is r from everything
         xs, ys = cs.grid.centers()
-        pts = shapely.points(*np.meshgrid(xs, ys))
-        gap = np.minimum(
-            shapely.distance(pts, walls.exterior),
-            shapely.distance(pts, blocked) if m.obstacles else np.inf,
-        )
+        gx, gy = np.meshgrid(xs, ys)
+        pts = shapely.points(gx, gy)
+        gap = shapely.distance(pts, walls.exterior)
+        for o in m.obstacles:  # circles exactly (shapely's are polygons)
+            near = (
+                np.hypot(gx - o.center[0], gy - o.center[1]) - o.radius
+                if o.is_circle
+                else shapely.distance(pts, o.geometry)
+            )
+            gap = np.minimum(gap, near)
         gap = np.where(shapely.contains(walls, pts), gap, -gap)
         sure = np.abs(gap - m.object.radius) > 1e-6
         assert np.array_equal(cs.free[sure], (gap > m.object.radius)[sure])
