@@ -149,28 +149,36 @@ def _extent(footprint: Footprint, yaw: float) -> tuple[float, float, float, floa
     return v[:, 0].min(), v[:, 0].max(), v[:, 1].min(), v[:, 1].max()
 
 
-def _common_disc(src: np.ndarray, kernels: list[np.ndarray]):
-    """Split the kernels into the disc of offsets that all of them hold and the rest.
+def _split(kernels: list[np.ndarray]) -> tuple[int, list[np.ndarray]]:
+    """The disc of offsets that every kernel holds, as the squared length (in cells) of the
+    nearest offset outside it, and each kernel's rim: the kernel less that disc.
 
-    Dilation distributes over a union of kernels, and a disc's dilation is a threshold of the
-    exact distance transform, so the cells within the disc of a blocked cell (the outside
-    counting as blocked) come from one transform, and each yaw dilates by its rim alone.
-
-    Returns
-    -------
-    (near, rims) : ndarray of shape (H, W), bool, and list of kernels
+    Dilation distributes over a union of kernels, and dilating by a disc is a threshold of the
+    exact distance transform, so the disc's part of every yaw's dilation comes from one
+    transform (:func:`_within`) and each yaw dilates by its rim alone.
     """
     n = kernels[0].shape[0] // 2
     i, j = np.mgrid[-n : n + 1, -n : n + 1]
     d2 = i * i + j * j
     # the nearest offset outside some kernel (the array's edge bounds them all)
     outside = min([(n + 1) ** 2] + [int(d2[k == 0].min()) for k in kernels if (k == 0).any()])
-    disc = d2 < outside  # offsets (integer squared lengths) inside every kernel
-    pad = n + 1
-    padded = cv2.copyMakeBorder(src, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=1)
-    dist = cv2.distanceTransform(1 - padded, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[pad:-pad, pad:-pad]
-    near = dist.astype(np.float64) ** 2 < outside - 0.5  # squared lengths are integers
-    return near, [np.where(disc, 0, k).astype(np.uint8) for k in kernels]
+    return outside, [np.where(d2 < outside, 0, k).astype(np.uint8) for k in kernels]
+
+
+def _within(src: np.ndarray, outside: int, border: int) -> np.ndarray:
+    """Cells nearer than sqrt(outside) cells to a set cell of ``src`` (beyond the edge, every
+    cell is set when ``border`` is 1)."""
+    pad = math.isqrt(outside) + 1
+    padded = cv2.copyMakeBorder(src, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=border)
+    dist = cv2.distanceTransform(1 - padded, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return dist[pad:-pad, pad:-pad].astype(np.float64) ** 2 < outside - 0.5  # integer lengths
+
+
+def _dilated(src: np.ndarray, core: np.ndarray, rim: np.ndarray, border: int) -> np.ndarray:
+    """``src`` dilated by the disc (``core``, from :func:`_within`) and by ``rim``."""
+    if not rim.any():  # (OpenCV reads an empty kernel as its default 3 x 3)
+        return core
+    return core | (_dilate(src, rim, border) > 0)
 
 
 def raster_cspace(
@@ -188,14 +196,12 @@ def raster_cspace(
     xs, ys = grid.centers()
     x0, x1, y0, y1 = grid.extent
     tol = _TOL * grid.resolution
-    kernels = [footprint_kernel(footprint, yaw, grid.resolution) for yaw in yaws]
-    near, rims = _common_disc(src, kernels)
+    outside, rims = _split([footprint_kernel(footprint, yaw, grid.resolution) for yaw in yaws])
+    core = _within(src, outside, 1)
     free_by_yaw = np.empty((len(yaws), *grid.shape), bool)
     away = np.zeros(grid.shape, bool)
     for k, yaw in enumerate(yaws):
-        free_by_yaw[k] = ~near
-        if rims[k].any():  # (OpenCV reads an empty kernel as its default 3 x 3)
-            free_by_yaw[k] &= _dilate(src, rims[k], 1) == 0
+        free_by_yaw[k] = ~_dilated(src, core, rims[k], 1)
         if wall_band > 0:
             lo_x, hi_x, lo_y, hi_y = _extent(footprint, yaw)
             cols = (xs + lo_x - x0 > wall_band + tol) & (x1 - xs - hi_x > wall_band + tol)
@@ -273,7 +279,7 @@ def clearances(
         there: exact where it is below ``reach``, at least ``reach`` (possibly inf) elsewhere.
     """
     labels, boxes = obstacle_groups(blocked)
-    kernels = [footprint_kernel(footprint, yaw, grid.resolution) for yaw in yaws]
+    outside, rims = _split([footprint_kernel(footprint, yaw, grid.resolution) for yaw in yaws])
     margin = math.ceil((footprint.radius + reach) / grid.resolution) + 2
     h, w = grid.shape
     windows, keys = [], []
@@ -288,15 +294,16 @@ def clearances(
         keys.append((mask.shape, np.packbits(mask).tobytes()) if inner else g)
 
     def best_clearance(task: tuple) -> np.ndarray:
-        mask, pieces, kernels_part = task
+        mask, pieces, rims_part = task
         src, best = mask.astype(np.uint8), np.zeros(mask.shape)
-        for kernel in kernels_part:
-            if len(pieces) == 1:
-                near = clearance(_dilate(src, kernel, 0) > 0, grid.resolution)
+        parts = [(rs, cs, src[rs, cs], _within(src[rs, cs], outside, 0)) for rs, cs in pieces]
+        for rim in rims_part:
+            if len(parts) == 1:
+                near = clearance(_dilated(parts[0][2], parts[0][3], rim, 0), grid.resolution)
             else:
                 near = np.full(mask.shape, np.inf)
-                for rs, cs in pieces:
-                    part = clearance(_dilate(src[rs, cs], kernel, 0) > 0, grid.resolution)
+                for rs, cs, piece, core in parts:
+                    part = clearance(_dilated(piece, core, rim, 0), grid.resolution)
                     np.minimum(near[rs, cs], part, out=near[rs, cs])
             np.maximum(best, near, out=best)
         return best
@@ -308,7 +315,7 @@ def clearances(
         pieces = _pieces(mask, margin)
         area = sum((a.stop - a.start) * (b.stop - b.start) for a, b in pieces)
         split = threads if area * 8 >= h * w else 1  # a large group shares its yaws out
-        tasks += [(key, (mask, pieces, kernels[part::split])) for part in range(split)]
+        tasks += [(key, (mask, pieces, rims[part::split])) for part in range(split)]
     done: dict = {}
     with ThreadPoolExecutor(threads) as pool:
         results = pool.map(best_clearance, [task for _, task in tasks])
