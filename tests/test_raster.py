@@ -150,3 +150,23 @@ def test_groups_are_touching_cells():
     labels, boxes = obstacle_groups(blocked)
     assert len(boxes) == 2 and labels[0, 0] == labels[1, 1] != labels[4, 4]
     assert boxes.tolist() == [[0, 2, 0, 2], [4, 5, 3, 6]]
+
+
+@pytest.mark.parametrize("shape", sorted(FOOTPRINTS))
+@pytest.mark.parametrize("border", [0, 1])
+def test_disc_and_rim_dilate_as_the_whole_kernel(shape, border):
+    """The common disc from a distance transform plus each yaw's rim is the whole kernel's
+    dilation, also when the rim is empty (a disc footprint: OpenCV would read an empty kernel
+    as 3 x 3)."""
+    from dlmkit.maps import map_from_dict
+    from dlmkit.raster import _dilate, _dilated, _split, _within
+
+    fp = map_from_dict({"resolution": 0.1, "boundary": {"rect": [0, 0, 4, 4]}, "goal": [2, 2],
+                        "object": FOOTPRINTS[shape]}).object  # fmt: skip
+    src = (np.random.default_rng(5).random((50, 60)) < 0.01).astype(np.uint8)
+    kernels = [footprint_kernel(fp, yaw, 0.05) for yaw in np.linspace(0, 3, 7)]
+    outside, rims = _split(kernels)
+    core = _within(src, outside, border)
+    for kernel, rim in zip(kernels, rims, strict=True):
+        assert np.array_equal(_dilated(src, core, rim, border), _dilate(src, kernel, border) > 0)
+    assert (not any(r.any() for r in rims)) == fp.is_disc
