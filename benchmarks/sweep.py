@@ -1,8 +1,11 @@
 """Sweep wall time: the same 8 equal runs with ``--jobs 1``, ``--jobs 2`` and the Ray backend,
 measured side by side in one run (each into a fresh folder, so nothing is kept).
 
-    python benchmarks/sweep.py                 # 8 runs of 40 episodes on the tiny room map
-    python benchmarks/sweep.py --episodes 80   # longer runs, less start-up in the figures
+    python benchmarks/sweep.py                 # 8 runs of 150 episodes on the tiny room map
+    python benchmarks/sweep.py --episodes 40   # shorter: start-up then weighs on the ratios
+
+(about 10 minutes on 2 cores at the default; at 40 episodes a run is mostly start-up, which
+two jobs cannot halve).
 
 Targets on a 2-core machine: ``--jobs 2`` within 0.6x the time of ``--jobs 1``, and Ray within
 10 % of ``--jobs 2``. Ray needs the extra (``pip install "dlmkit[ray]"``); without it that
@@ -32,7 +35,7 @@ def sweep(out: Path, episodes: int, extra: list[str]) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--episodes", type=int, default=40, help="episodes per run")
+    ap.add_argument("--episodes", type=int, default=150, help="episodes per run")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         one = sweep(Path(tmp) / "one", args.episodes, ["--jobs", "1"])
