@@ -170,3 +170,21 @@ def test_disc_and_rim_dilate_as_the_whole_kernel(shape, border):
     for kernel, rim in zip(kernels, rims, strict=True):
         assert np.array_equal(_dilated(src, core, rim, border), _dilate(src, kernel, border) > 0)
     assert (not any(r.any() for r in rims)) == fp.is_disc
+
+
+def test_a_large_group_split_into_pieces_gives_the_same_rings(tmp_path, monkeypatch):
+    """A frame round a 20 m x 20 m raster is one group as large as the map: its clearance is
+    computed piece by piece, and still equals the polygon route's."""
+    import dlmkit.raster as raster
+
+    img = np.full((400, 400), 254, np.uint8)
+    img[:3], img[-3:], img[:, :3], img[:, -3:] = 0, 0, 0, 0
+    img[60:64, 3:90] = 0  # a wall joined to the frame
+    img[220:250, 220:224] = 0
+    split = []
+    real = raster._pieces
+    monkeypatch.setattr(raster, "_pieces", lambda m, g: split.append(real(m, g)) or split[-1])
+    m = load_map(_ros(tmp_path, img), goal=(2.0, 18.0), object={"radius": 0.3})
+    fast = build_dlm(m, wall_band=0.0)
+    assert max(len(p) for p in split) > 1  # the frame went by pieces
+    _same(fast, build_dlm(m.replace(occupancy=None), wall_band=0.0, **SAME))
