@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import socket
 import subprocess
 import sys
@@ -31,6 +32,21 @@ def test_table4_runs_two_at_a_time_and_keeps_finished_runs(tmp_path):
         assert not (tmp_path / name / "CLAIM").exists()
     again = dlmkit(*args, "--jobs", 2)
     assert again.returncode == 0 and "0 done" in again.stderr and "2 kept" in again.stderr
+
+
+def test_two_sweeps_at_once_train_each_run_once(tmp_path):
+    args = ["table4", "--out", tmp_path, "--map", "room", "--presets", "NC", "band:0:0.5"]
+    args += ["--seeds", 0, 1, "--episodes", 6, "--test-episodes", 2, "--jobs", 1]
+    args += ["--no-progress", "--max-steps", 40]
+    cmd = [sys.executable, "-m", "dlmkit", *map(str, args)]
+    a, b = (subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True) for _ in range(2))
+    err_a, err_b = a.communicate(timeout=600)[1], b.communicate(timeout=600)[1]
+    assert a.returncode == 0 and b.returncode == 0, err_a + err_b
+    done = [int(re.findall(r"(\d+) done", e)[-1]) for e in (err_a, err_b)]
+    assert sum(done) == 4  # each of the 4 runs trained by exactly one of the two sweeps
+    for folder in tmp_path.glob("tuned-*"):
+        rows = (folder / "log.csv").read_text().splitlines()[1:]
+        assert [int(r.split(",")[0]) for r in rows] == list(range(1, 7))
 
 
 def _spec(tmp_path, name="run"):
