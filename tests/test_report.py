@@ -1,0 +1,83 @@
+"""The Table 4 report against fabricated run files: per-seed rates, the t interval over seeds,
+pooled Wilson intervals, the paper's column, and unfinished runs left out."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import pytest
+
+from dlmkit.experiments.report import collect, folder_name, write_report
+
+RUNS = {("NC", 0): 150, ("NC", 1): 160, ("NC", 2): 170, ("UU1", 0): 120, ("PP1", 1): 190}
+T95_DF2 = 4.302652729911275  # Student t, 97.5 % quantile, 2 degrees of freedom
+
+
+def _fabricate(out, preset, seed, successes, total=200):
+    d = out / folder_name("tuned", preset, seed, {})
+    d.mkdir(parents=True)
+    (d / "eval.json").write_text(
+        json.dumps(
+            {
+                "success_rate": successes / total,
+                "successes": successes,
+                "total": total,
+                "seed": seed,
+                "robot_travel": 10.0 + seed,
+                "object_travel": 4.0,
+                "train_episodes": 1000,
+                "train_wall_time": 360.0,
+            }
+        )
+    )
+
+
+def _wilson(k, n, z=1.959963984540054):
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
+def test_report_numbers_from_fabricated_runs(tmp_path):
+    for (preset, seed), k in RUNS.items():
+        _fabricate(tmp_path, preset, seed, k)
+    (tmp_path / folder_name("tuned", "PP1", 0, {})).mkdir()  # started, never tested
+    rows = collect(tmp_path, ["NC", "UU1", "PP1", "PP2"], [0, 1, 2], "tuned")
+    by = {r["preset"]: r for r in rows}
+    assert list(by) == ["NC", "UU1", "PP1"]  # PP2 has no runs; PP1's seed 0 is unfinished
+
+    nc = by["NC"]
+    rates = [0.75, 0.80, 0.85]
+    sd = math.sqrt(sum((r - 0.8) ** 2 for r in rates) / 2)
+    assert nc["mean_rate"] == pytest.approx(0.8)
+    assert nc["seed_ci"] == pytest.approx(
+        [0.8 - T95_DF2 * sd / math.sqrt(3), 0.8 + T95_DF2 * sd / math.sqrt(3)]
+    )
+    assert nc["pooled"] == "480/600" and nc["pooled_ci"] == pytest.approx(_wilson(480, 600))
+    assert nc["seeds"] == [0, 1, 2] and nc["robot_travel"] == pytest.approx(11.0)
+    assert by["UU1"]["seed_ci"] == [None, None]  # one seed: no interval over seeds
+    assert by["PP1"]["seeds"] == [1] and by["PP1"]["pooled"] == "190/200"
+
+    write_report(tmp_path, rows)
+    with open(tmp_path / "table.csv", newline="") as fh:
+        table = {r["preset"]: r for r in csv.DictReader(fh)}
+    assert table["NC"]["seeds"] == "0 1 2" and float(table["NC"]["mean_rate"]) == 0.8
+    assert float(table["NC"]["paper_rate"]) == pytest.approx(0.73)  # the paper's NC
+    assert table["UU1"]["seed_ci_low"] == "" and table["UU1"]["paper_rate"] != ""
+    assert json.loads((tmp_path / "table.json").read_text())[0]["pooled"] == "480/600"
+    md = (tmp_path / "table.md").read_text()
+    assert "| NC | tuned | 150/200, 160/200, 170/200 | 0.800 [" in md and "(one seed: n/a)" in md
+    assert (tmp_path / "table.png").stat().st_size > 1000
+
+
+def test_t_interval_beyond_eleven_seeds_is_student_not_normal():
+    """Found with the fabricated runs: above 11 seeds the interval used the normal 1.96."""
+    from dlmkit.experiments.report import mean_interval
+
+    x = [0.70 + 0.01 * k for k in range(15)]
+    m, half = mean_interval(x)
+    sd = math.sqrt(sum((v - m) ** 2 for v in x) / 14)
+    assert half == pytest.approx(2.144787 * sd / math.sqrt(15), rel=1e-6)
