@@ -24,7 +24,7 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from .grid import Grid
-from .maps import Footprint, Map, Obstacle, ccw, convex_hull, is_convex
+from .maps import Footprint, Map, Obstacle, ccw, convex_hull, is_convex, rotate
 from .raster import blocked_on, clearance, raster_cspace
 
 __all__ = [
@@ -57,11 +57,6 @@ def yaws_for(footprint: Footprint, count: int = 16) -> np.ndarray:
     if count < 1:
         raise ValueError(f"orientations must be >= 1, got {count}")
     return np.arange(count) * (footprint.symmetry / count)
-
-
-def _rotate(v: np.ndarray, yaw: float) -> np.ndarray:
-    c, s = math.cos(yaw), math.sin(yaw)
-    return v @ np.array([[c, s], [-s, c]])
 
 
 def _capsules(verts: np.ndarray, r: float, closed: bool) -> list[Primitive]:
@@ -97,7 +92,7 @@ def _minkowski(shape: tuple, footprint: Footprint, yaw: float) -> list[Primitive
         return prims
     prims = []
     for part in footprint.parts:
-        q = -_rotate(part, yaw)  # -P, still counter-clockwise
+        q = -rotate(part, yaw)  # -P, still counter-clockwise
         if kind == "circle":
             moved = q + shape[1]
             prims.append(("convex", moved))

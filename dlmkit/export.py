@@ -95,13 +95,14 @@ def _draw_map(ax, dlm: DifficultyMap) -> None:
             vmax=1,
             interpolation="nearest",
         )
-    for o in m.obstacles if m.occupancy is None else ():
-        if o.is_circle:
-            t = np.linspace(0, 2 * math.pi, 65)
-            xy = np.c_[o.center[0] + o.radius * np.cos(t), o.center[1] + o.radius * np.sin(t)]
-        else:
-            xy = np.vstack([o.vertices, o.vertices[:1]])
-        ax.fill(xy[:, 0], xy[:, 1], facecolor="0.35", edgecolor="black", lw=1.0)
+    else:
+        for o in m.obstacles:
+            if o.is_circle:
+                t = np.linspace(0, 2 * math.pi, 65)
+                xy = np.c_[o.center[0] + o.radius * np.cos(t), o.center[1] + o.radius * np.sin(t)]
+            else:
+                xy = np.vstack([o.vertices, o.vertices[:1]])
+            ax.fill(xy[:, 0], xy[:, 1], facecolor="0.35", edgecolor="black", lw=1.0)
     ax.plot(
         *m.goal,
         marker="*",

@@ -31,6 +31,7 @@ __all__ = [
     "load_map",
     "map_from_dict",
     "rect_vertices",
+    "rotate",
     "occupancy_from_ros",
     "ccw",
     "convex_hull",
@@ -43,6 +44,18 @@ WAREHOUSE = Path(__file__).resolve().parent / "data" / "warehouse.yaml"
 _CIRCLE_SEGMENTS = 64  # polygon sides used where a circle must become a polygon (shapely only)
 
 
+def rotate(points: np.ndarray, yaw: float) -> np.ndarray:
+    """Points (N, 2) turned counter-clockwise by ``yaw`` radians about the origin.
+
+    Examples
+    --------
+    >>> rotate(np.array([[1.0, 0.0]]), math.pi / 2).round(12).tolist()
+    [[0.0, 1.0]]
+    """
+    c, s = math.cos(yaw), math.sin(yaw)
+    return points @ np.array([[c, s], [-s, c]])
+
+
 def rect_vertices(center: Sequence[float], size: Sequence[float], yaw: float = 0.0) -> np.ndarray:
     """Corners of a rotated rectangle, counter-clockwise.
 
@@ -53,8 +66,7 @@ def rect_vertices(center: Sequence[float], size: Sequence[float], yaw: float = 0
     """
     hx, hy = 0.5 * float(size[0]), 0.5 * float(size[1])
     local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
-    c, s = math.cos(yaw), math.sin(yaw)
-    return local @ np.array([[c, s], [-s, c]]) + np.asarray(center, float)
+    return rotate(local, yaw) + np.asarray(center, float)
 
 
 def ccw(vertices: np.ndarray) -> np.ndarray:
@@ -160,8 +172,7 @@ class Footprint:
 
     def vertices_at(self, x: float, y: float, yaw: float) -> np.ndarray:
         """Polygon corners in the world at pose (x, y, yaw)."""
-        c, s = math.cos(yaw), math.sin(yaw)
-        return self.vertices @ np.array([[c, s], [-s, c]]) + (x, y)
+        return rotate(self.vertices, yaw) + (x, y)
 
     def geometry(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0):
         """Shapely geometry at a pose (a disc is a 64-gon)."""

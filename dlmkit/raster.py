@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 
 from .grid import Grid
-from .maps import Footprint, Map, convex_hull
+from .maps import Footprint, Map, convex_hull, rotate
 
 __all__ = [
     "blocked_on",
@@ -114,11 +114,9 @@ def footprint_kernel(footprint: Footprint, yaw: float, resolution: float) -> np.
         dy = np.maximum(np.abs(y) - h, 0.0)
         return (np.hypot(dx, dy) <= footprint.radius + tol).astype(np.uint8)
     square = np.array([[h, h], [-h, h], [-h, -h], [h, -h]])
-    c, s = math.cos(yaw), math.sin(yaw)
     inside = np.zeros(x.shape, bool)
     for part in footprint.parts:
-        turned = part @ np.array([[c, s], [-s, c]])
-        sums = (turned[:, None, :] + square[None, :, :]).reshape(-1, 2)
+        sums = (rotate(part, yaw)[:, None, :] + square[None, :, :]).reshape(-1, 2)
         inside |= _in_convex(convex_hull(sums), x, y, tol)
     return inside.astype(np.uint8)
 
@@ -144,8 +142,7 @@ def _extent(footprint: Footprint, yaw: float) -> tuple[float, float, float, floa
     if footprint.is_disc:
         r = footprint.radius
         return -r, r, -r, r
-    c, s = math.cos(yaw), math.sin(yaw)
-    v = footprint.vertices @ np.array([[c, s], [-s, c]])
+    v = rotate(footprint.vertices, yaw)
     return v[:, 0].min(), v[:, 0].max(), v[:, 1].min(), v[:, 1].max()
 
 
