@@ -6,7 +6,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import cv2
 import pytest
+import yaml
 
 from dlmkit.maps import load_map, map_from_dict
 
@@ -74,3 +76,22 @@ def aisle_map_dict(resolution: float, aisle: float = 0.6, footprint: dict | None
         "goal": [8.3, 7.2],
         "object": footprint or {"radius": 0.2},
     }
+
+
+def write_ros_map(folder: Path, img, name: str = "m", **meta) -> Path:
+    """``NAME.pgm`` holding ``img`` and ``NAME.yaml`` for it as map_server reads it: 5 cm cells,
+    the origin at (0, 0), Nav2's default thresholds; ``meta`` changes or adds keys (goal,
+    object, ...)."""
+    cv2.imwrite(str(folder / f"{name}.pgm"), img)
+    data = {
+        "image": f"{name}.pgm",
+        "resolution": 0.05,
+        "origin": [0.0, 0.0, 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+        **meta,
+    }
+    path = folder / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path

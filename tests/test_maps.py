@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 import pytest
 import yaml
@@ -12,7 +11,7 @@ import yaml
 from dlmkit.errors import DlmkitError, MapError
 from dlmkit.maps import load_map, map_from_dict, occupancy_from_ros
 
-from .conftest import WAREHOUSE, polygon_map_dict
+from .conftest import WAREHOUSE, polygon_map_dict, write_ros_map
 
 
 def test_warehouse_matches_the_paper(warehouse):
@@ -157,19 +156,8 @@ def test_scale_mode_with_equal_thresholds_is_occupied_not_nan():
 
 
 def _ros_map(tmp_path, img, **meta):
-    cv2.imwrite(str(tmp_path / "room.pgm"), img)
-    data = {
-        "image": "room.pgm",
-        "resolution": 0.1,
-        "origin": [-1.0, -2.0, 0.0],
-        "negate": 0,
-        "occupied_thresh": 0.65,
-        "free_thresh": 0.196,
-        "goal": [0.5, -1.5],
-        "object": {"circle": {"radius": 0.15}},
-        **meta,
-    }
-    return _write(tmp_path, data, "room.yaml")
+    meta = {"resolution": 0.1, "origin": [-1.0, -2.0, 0.0], "goal": [0.5, -1.5], **meta}
+    return write_ros_map(tmp_path, img, "room", object={"circle": {"radius": 0.15}}, **meta)
 
 
 def test_ros_map_rows_are_flipped_and_blocks_become_obstacles(tmp_path):

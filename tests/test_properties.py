@@ -13,17 +13,18 @@ import json
 import math
 import os
 
-import cv2
 import numpy as np
 import pytest
 import shapely
-import shapely.affinity
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 from dlmkit import StartSampler, build_dlm, load_map, map_from_dict
 from dlmkit.curriculum import preset
 from dlmkit.errors import DlmkitError
+from dlmkit.maps import rect_vertices
+
+from .conftest import write_ros_map
 
 settings.register_profile(
     "ci", max_examples=12, derandomize=True, deadline=None, print_blob=True,
@@ -72,9 +73,7 @@ def _geometry(o: dict):
     if "polygon" in o:
         return shapely.Polygon(o["polygon"])
     r = o["rect"]
-    (cx, cy), (a, b) = r["center"], r["size"]
-    box = shapely.box(cx - a / 2, cy - b / 2, cx + a / 2, cy + b / 2)
-    return shapely.affinity.rotate(box, r["angle_deg"], origin=(cx, cy))
+    return shapely.Polygon(rect_vertices(r["center"], r["size"], math.radians(r["angle_deg"])))
 
 
 @st.composite
@@ -177,13 +176,18 @@ def ros_maps(draw, tmp):
     free_t = draw(floats(0.0, 1.0))
     occ_t = draw(floats(free_t, 1.0))
     mode = draw(st.sampled_from(["trinary", "scale", "raw"]))
-    cv2.imwrite(str(tmp / "m.pgm"), img)
-    (tmp / "m.yaml").write_text(
-        f"image: m.pgm\nresolution: 0.1\norigin: [-1.0, 2.0, 0]\nnegate: {int(negate)}\n"
-        f"occupied_thresh: {occ_t!r}\nfree_thresh: {free_t!r}\nmode: {mode}\n"
-        f"goal: [-0.1, {2.0 + (h - 9) * 0.1!r}]\nobject: {{radius: 0.25}}\n"
+    return write_ros_map(
+        tmp,
+        img,
+        resolution=0.1,
+        origin=[-1.0, 2.0, 0.0],
+        negate=int(negate),
+        occupied_thresh=occ_t,
+        free_thresh=free_t,
+        mode=mode,
+        goal=[-0.1, 2.0 + (h - 9) * 0.1],
+        object={"radius": 0.25},
     )
-    return tmp / "m.yaml"
 
 
 @given(st.data())

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pytest
 
@@ -15,24 +14,15 @@ from dlmkit.grid import Grid
 from dlmkit.maps import Footprint
 from dlmkit.raster import blocked_on, footprint_kernel, obstacle_groups
 
+from .conftest import write_ros_map
+
 DEPOT = Path(__file__).resolve().parents[1] / "examples" / "maps" / "nav2" / "depot.yaml"
 GOAL = (0.875, 3.5 - 0.875)  # the middle of the room that _random_raster keeps free
 LAYERS = ("valid", "distance", "odlm", "wdlm", "total")
 
 
-def _ros(tmp_path, img: np.ndarray, resolution=0.05, origin=(0.0, 0.0), **extra) -> Path:
-    cv2.imwrite(str(tmp_path / "m.pgm"), img)
-    lines = [
-        "image: m.pgm",
-        f"resolution: {resolution}",
-        f"origin: [{origin[0]}, {origin[1]}, 0]",
-        "negate: 0",
-        "occupied_thresh: 0.65",
-        "free_thresh: 0.25",
-        *(f"{k}: {v}" for k, v in extra.items()),
-    ]
-    (tmp_path / "m.yaml").write_text("\n".join(lines) + "\n")
-    return tmp_path / "m.yaml"
+def _ros(tmp_path, img: np.ndarray, origin=(0.0, 0.0)) -> Path:
+    return write_ros_map(tmp_path, img, origin=[origin[0], origin[1], 0.0])
 
 
 def _random_raster(rng, shape=(70, 90)) -> np.ndarray:
