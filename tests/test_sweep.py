@@ -32,6 +32,14 @@ def test_table4_runs_two_at_a_time_and_keeps_finished_runs(tmp_path):
         assert not (tmp_path / name / "CLAIM").exists()
     again = dlmkit(*args, "--jobs", 2)
     assert again.returncode == 0 and "0 done" in again.stderr and "2 kept" in again.stderr
+    sittings = [
+        json.loads(line) for line in (tmp_path / "sittings.jsonl").read_text().split("\n")[:-1]
+    ]
+    assert len(sittings) == 2  # one line per sitting: what code and packages filled the table
+    for s in sittings:
+        assert s["command"].startswith("dlmkit table4 --out ") and "--jobs 2" in s["command"]
+        assert s["commit"] is None or re.fullmatch(r"[0-9a-f]{40}", s["commit"])
+        assert s["packages"]["torch"] and s["packages"]["numpy"] and s["dlmkit"]
 
 
 def test_two_sweeps_at_once_train_each_run_once(tmp_path):

@@ -28,7 +28,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "once, each claimed before it starts (two sweeps over one OUT never train a run twice); "
         "finished runs are kept, unfinished ones resumed, so the command can be re-run after "
         "an interruption. Writes OUT/table.md, table.csv, table.json, table.png (the rows "
-        "with their intervals and the paper's values) and curves.png (grouped curves).",
+        "with their intervals and the paper's values) and curves.png (grouped curves), and "
+        "appends the command, dlmkit commit and package versions of each sitting to "
+        "OUT/sittings.jsonl.",
         formatter_class=HelpFormatter,
         epilog="Example: dlmkit table4 --presets NC PP1 --seeds 0 1 2 --setting tuned "
         "--out runs/table4",
@@ -108,6 +110,9 @@ def run(args: argparse.Namespace) -> int:
     variants = _variants(config_changes(args))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    from ..experiments.provenance import record
+
+    record(out)
     if args.jobs is None:
         from ..experiments.sweep import default_jobs
 
