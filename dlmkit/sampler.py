@@ -1,5 +1,6 @@
 """Start poses by difficulty (paper §VI-B): draw the object's pose inside a band of a DLM layer,
-collision-free by the exact FCL check, and the robot's pose near it.
+collision-free by the exact FCL check, and the robot's pose near it
+(:mod:`dlmkit.robot_start`).
 
 A band ``[low, high)`` selects valid start cells (``DifficultyMap.valid``: free, reachable, not in
 the wall band) by their layer value (``mode="value"``, the paper) or by their rank
@@ -16,15 +17,17 @@ from typing import Any
 
 import numpy as np
 
-from .choices import BAND_LAYERS, BAND_MODES, ROBOT_SIDES
+from .choices import BAND_LAYERS, BAND_MODES
 from .collision import CollisionChecker
 from .errors import ConfigError, SamplingError
-from .maps import Footprint, Map
+from .maps import Map
+from .robot_start import check_yaw, outline_distance, sample_robot
 
 __all__ = [
     "StartSampler",
     "SAMPLER_LAYERS",
     "SAMPLER_MODES",
+    "band_index",
     "outline_distance",
     "sample_robot",
 ]
@@ -44,48 +47,6 @@ _CACHE_SIZE = 64
 _EDGE = 1e-9
 
 
-def outline_distance(points: np.ndarray, footprint: Footprint, pose: Sequence[float]) -> np.ndarray:
-    """Signed distance (m) from points to a footprint's outline at ``pose``, negative inside.
-
-    Parameters
-    ----------
-    points : ndarray of shape (N, 2)
-    footprint : Footprint
-    pose : (x, y, yaw)
-
-    Returns
-    -------
-    ndarray of shape (N,)
-
-    Examples
-    --------
-    >>> from dlmkit.maps import Footprint
-    >>> outline_distance(np.array([[2.0, 0.0], [0.0, 0.0]]), Footprint.rect((2, 1)),
-    ...                  (0, 0, 0)).tolist()
-    [1.0, -0.5]
-    """
-    p = np.asarray(points, float).reshape(-1, 2)
-    x, y, yaw = (float(v) for v in pose)
-    if footprint.is_disc:
-        return np.hypot(p[:, 0] - x, p[:, 1] - y) - footprint.radius
-    # Points into the body frame, so that the footprint itself never moves.
-    c, s = math.cos(yaw), math.sin(yaw)
-    dx, dy = p[:, 0] - x, p[:, 1] - y
-    q = np.column_stack((c * dx + s * dy, -s * dx + c * dy))
-    a = footprint.vertices
-    b = np.roll(a, -1, axis=0)
-    ab = b - a  # (E, 2)
-    ap = q[:, None, :] - a[None, :, :]  # (N, E, 2)
-    t = np.clip((ap * ab).sum(-1) / (ab * ab).sum(-1), 0.0, 1.0)
-    d = np.hypot(ap[..., 0] - t * ab[:, 0], ap[..., 1] - t * ab[:, 1]).min(axis=1)
-    # Even-odd rule for the sign.
-    yi, yj = a[:, 1], b[:, 1]
-    qy = q[:, 1:2]
-    dy_edge = np.where(yj == yi, 1.0, yj - yi)
-    crosses = ((yi > qy) != (yj > qy)) & (q[:, 0:1] < ab[:, 0] * (qy - yi) / dy_edge + a[:, 0])
-    return np.where(crosses.sum(axis=1) % 2 == 1, -d, d)
-
-
 def _check_band(low: Any, high: Any) -> tuple[float, float]:
     try:
         lo, hi = float(low), float(high)
@@ -96,18 +57,31 @@ def _check_band(low: Any, high: Any) -> tuple[float, float]:
     return lo, hi
 
 
-def _check_yaw(yaw: Any, name: str, named: tuple[str, ...]) -> str | float:
-    if isinstance(yaw, str):
-        if yaw not in named:
-            raise ConfigError(
-                f"{name}: unknown value {yaw!r}; use {', '.join(named)} or an angle in radians"
-            )
-        return yaw
-    if isinstance(yaw, bool) or not isinstance(yaw, (int, float)) or not math.isfinite(yaw):
-        raise ConfigError(
-            f"{name}: expected {', '.join(named)} or an angle in radians, got {yaw!r}"
-        )
-    return float(yaw)
+def band_index(
+    values: np.ndarray, low: float, high: float, mode: str, order: np.ndarray | None = None
+) -> np.ndarray:
+    """Indices of the values inside the band [low, high), sorted.
+
+    ``mode="value"`` keeps low <= v < high (a band reaching 1 includes 1, the hardest cell);
+    ``mode="quantile"`` keeps the values whose rank, as a fraction of their number, lies in
+    [low, high). ``order`` is ``np.argsort(values, kind="stable")`` if already known.
+
+    Examples
+    --------
+    >>> v = np.array([0.9, 0.1, 1.0, 0.5])
+    >>> band_index(v, 0.5, 1.0, "value").tolist(), band_index(v, 0.0, 0.5, "quantile").tolist()
+    ([0, 2, 3], [1, 3])
+    """
+    if mode == "value":
+        inside = (values >= low) & ((values < high) | ((high >= 1.0) & (values <= high)))
+        return np.flatnonzero(inside)
+    if order is None:
+        order = np.argsort(values, kind="stable")
+    n = values.size
+    # cell of rank p has quantile p / n; the slack absorbs 0.7 * 10 = 7.000000000000001
+    p0 = max(0, math.ceil(low * n - 1e-9))
+    p1 = min(n, math.ceil(high * n - 1e-9))
+    return np.sort(order[p0:p1])
 
 
 class StartSampler:
@@ -166,7 +140,7 @@ class StartSampler:
         self.grid = dlm.grid
         self.layer = self._check_layer(layer)
         self.mode = self._check_mode(mode)
-        self.yaw = _check_yaw(yaw, "yaw", ("uniform", "goal"))
+        self.yaw = check_yaw(yaw, "yaw", ("uniform", "goal"))
         if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 1:
             raise ConfigError(f"attempts: must be an integer >= 1, got {attempts!r}")
         self.attempts = attempts
@@ -273,18 +247,9 @@ class StartSampler:
         if hit is not None:
             return hit
         v = self.values(layer)
-        if mode == "value":
-            # A band reaching 1 includes the hardest cell, whose value is exactly 1.
-            inside = (v >= low) & ((v < high) | ((high >= 1.0) & (v <= high)))
-            idx = np.flatnonzero(inside)
-        else:
-            if layer not in self._order:
-                self._order[layer] = np.argsort(v, kind="stable")
-            n = v.size
-            # cell of rank p has quantile p / n; the slack absorbs 0.7 * 10 = 7.000000000000001
-            p0 = max(0, math.ceil(low * n - 1e-9))
-            p1 = min(n, math.ceil(high * n - 1e-9))
-            idx = np.sort(self._order[layer][p0:p1])
+        if mode == "quantile" and layer not in self._order:
+            self._order[layer] = np.argsort(v, kind="stable")
+        idx = band_index(v, low, high, mode, self._order.get(layer))
         if idx.size == 0:
             n = v.size
             if mode == "value":
@@ -362,7 +327,7 @@ class StartSampler:
         lo, hi = _check_band(low, high)
         layer = self._check_layer(layer or self.layer)
         mode = self._check_mode(mode or self.mode)
-        yaw_mode = self.yaw if yaw is None else _check_yaw(yaw, "yaw", ("uniform", "goal"))
+        yaw_mode = self.yaw if yaw is None else check_yaw(yaw, "yaw", ("uniform", "goal"))
         if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0):
             raise ConfigError(f"n: must be a non-negative integer, got {n!r}")
         count = 1 if n is None else int(n)
@@ -429,34 +394,8 @@ class StartSampler:
         rng: np.random.Generator | None = None,
         attempts: int = 2000,
     ) -> np.ndarray:
-        """A collision-free robot pose near the object.
-
-        The robot's centre is drawn uniformly over the points whose distance to the object's
-        outline lies in ``distance`` (and, for ``side="behind"``, whose direction from the object
-        is within ``spread`` of the direction from the goal to the object, so that driving
-        forward pushes the object towards the goal). It is kept if the robot's disc is free of
-        walls and obstacles and does not overlap the object (both by FCL).
-
-        Parameters
-        ----------
-        object_pose : (x, y, yaw)
-        distance : (float, float)
-            Range of the distance (m) from the robot's centre to the object's outline; values
-            below the robot's radius would overlap and are never returned.
-        side : {"any", "behind"}
-        spread : float
-            Half-angle (rad) of the "behind" cone.
-        yaw : "face", "uniform" or float
-            Robot heading: towards the object's centre, uniform, or fixed.
-        rng : numpy.random.Generator or None
-        attempts : int
-            Candidate positions tried before :class:`SamplingError`.
-
-        Returns
-        -------
-        ndarray of shape (3,)
-            (x, y, yaw) of the robot.
-        """
+        """A collision-free robot pose near the object: :func:`dlmkit.robot_start.sample_robot`
+        on this sampler's map, with its robot checker and random stream (unless ``rng``)."""
         return sample_robot(
             self.map,
             object_pose,
@@ -516,68 +455,3 @@ class StartSampler:
             f"StartSampler(map={self.map.name!r}, layer={self.layer!r}, mode={self.mode!r}, "
             f"yaw={self.yaw!r}, cells={self._flat.size})"
         )
-
-
-def sample_robot(
-    m: Map,
-    object_pose: Sequence[float],
-    robot_checker: CollisionChecker,
-    *,
-    distance: tuple[float, float] = (0.3, 1.0),
-    side: str = "any",
-    spread: float = math.pi / 4,
-    yaw: str | float = "face",
-    rng: np.random.Generator,
-    attempts: int = 2000,
-) -> np.ndarray:
-    """A collision-free robot pose near the object: the one robot placement of dlmkit, used by
-    :meth:`StartSampler.sample_robot`, the trainer and the pusher env's ``reset``.
-
-    ``robot_checker`` is the :class:`~dlmkit.collision.CollisionChecker` of the map's robot;
-    the other parameters are those of :meth:`StartSampler.sample_robot`.
-    """
-    try:
-        d_lo, d_hi = (float(v) for v in distance)
-    except (TypeError, ValueError):
-        raise ConfigError(f"distance: expected (min, max) metres, got {distance!r}") from None
-    if not (0 <= d_lo < d_hi and math.isfinite(d_hi)):
-        raise ConfigError(f"distance: need 0 <= min < max, got {distance!r}; e.g. (0.3, 1.0)")
-    if side not in ROBOT_SIDES:
-        raise ConfigError(f"side: unknown value {side!r}; use 'any' or 'behind'")
-    yaw_mode = _check_yaw(yaw, "yaw", ("face", "uniform"))
-    ox, oy, oa = (float(v) for v in object_pose)
-    fp, robot = m.object, m.robot
-    # Points at outline distance d lie between inradius + d and radius + d from the centre.
-    r0, r1 = fp.inradius + d_lo, fp.radius + d_hi
-    if side == "behind":
-        gx, gy = m.goal
-        centre = math.atan2(oy - gy, ox - gx)
-        span = (centre - spread, centre + spread)
-    else:
-        span = (-math.pi, math.pi)
-    free_robot = robot_checker.is_free
-    tried = 0
-    while tried < attempts:
-        m = min(64, attempts - tried)
-        tried += m
-        phi = rng.uniform(*span, size=m)
-        rho = np.sqrt(rng.uniform(r0 * r0, r1 * r1, size=m))  # uniform over the area
-        px, py = ox + rho * np.cos(phi), oy + rho * np.sin(phi)
-        heading = (
-            rng.uniform(-math.pi, math.pi, size=m)
-            if yaw_mode == "uniform"
-            else np.arctan2(oy - py, ox - px)
-            if yaw_mode == "face"
-            else np.full(m, math.remainder(float(yaw_mode), math.tau))
-        )
-        d = outline_distance(np.column_stack((px, py)), fp, (ox, oy, oa))
-        ok = (d >= max(d_lo, robot.radius)) & (d <= d_hi)
-        for k in np.flatnonzero(ok).tolist():
-            pose = (float(px[k]), float(py[k]), float(heading[k]))
-            if free_robot(*pose) and not CollisionChecker.overlap(robot, pose, fp, (ox, oy, oa)):
-                return np.array(pose)
-    raise SamplingError(
-        f"no collision-free robot pose {side} the object at ({ox:.3g}, {oy:.3g}, "
-        f"{oa:.3g}) within {d_lo:g}-{d_hi:g} m of its outline in {attempts} tries; widen "
-        "distance, use side='any', or choose another object pose"
-    )

@@ -1,6 +1,6 @@
 """Where a pusher episode starts: the reset options checked, or start poses drawn by the
 same placement as the trainer's (:meth:`dlmkit.sampler.StartSampler.sample_pair` and
-:func:`dlmkit.sampler.sample_robot`)."""
+:func:`dlmkit.robot_start.sample_robot`)."""
 
 from __future__ import annotations
 
@@ -136,7 +136,7 @@ class StartPlacement:
     def _robot_next_to(self, obj: tuple, rng: np.random.Generator) -> tuple[tuple, str]:
         """The sampler's robot placement for a given object pose; behind -> any side where no
         pose fits behind (an object whose back is at a wall)."""
-        from ..sampler import sample_robot
+        from ..robot_start import sample_robot
 
         def place(side: str) -> tuple:
             pose = sample_robot(

@@ -130,7 +130,7 @@ class PusherEnv(gym.Env):
     * the robot (``robot_side``): next to the object, its centre at an outline distance in
       ``robot_distance`` (0.3 - 1.0 m), facing the object's centre, on any side (``"any"``)
       or within 45° of the far side as seen from the goal (``"behind"``) —
-      :func:`dlmkit.sampler.sample_robot`, the placement the trainer and ``dlmkit eval`` use,
+      :func:`dlmkit.robot_start.sample_robot`, the placement the trainer and ``dlmkit eval`` use,
       so an agent trained on this env's own starts is tested on the same ones. Without
       options, object and robot come from ``StartSampler.sample_pair`` exactly as in
       training; with a given object pose where nothing fits behind, the robot goes to any

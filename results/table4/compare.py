@@ -1,0 +1,111 @@
+"""Set a ``dlmkit table4 --presets ALL`` table beside the paper's Table 4: its headline rows, the
+ordering of the 24 manual curricula, whether the manual curricula differ at all beyond seed
+noise, and paired differences seed by seed.
+
+    python results/table4/compare.py results/table4/table.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from dlmkit.experiments.report import PAPER_TABLE4, mean_interval
+
+MANUAL = [n for n in PAPER_TABLE4 if n not in ("NC", "PP1", "PP2")]
+
+
+def per_seed(row: dict) -> dict[int, float]:
+    """Seed -> test success rate of one table row."""
+    rates = [int(a) / int(b) for a, b in (s.split("/") for s in row["per_seed"])]
+    return dict(zip(row["seeds"], rates, strict=True))
+
+
+def paired(rows: dict[str, dict], a: str, b: str) -> str:
+    """a − b in points over the seeds both rows hold, with its t 95 % interval."""
+    if a not in rows or b not in rows:
+        return "n/a (a row is missing)"
+    ra, rb = per_seed(rows[a]), per_seed(rows[b])
+    common = sorted(set(ra) & set(rb))
+    d = [100 * (ra[s] - rb[s]) for s in common]
+    if len(d) < 2:
+        return f"{d[0]:+.1f} (one seed)" if d else "n/a (no common seed)"
+    m, h = mean_interval(d)
+    each = ", ".join(f"{v:+.1f}" for v in d)
+    return f"{m:+.1f} [{m - h:+.1f}, {m + h:+.1f}] points (seeds {each})"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("table", type=Path, help="table.json written by dlmkit table4")
+    args = ap.parse_args()
+    rows = {r["preset"]: r for r in json.loads(args.table.read_text()) if "/" not in r["preset"]}
+    paper = {n: PAPER_TABLE4[n][0] / 200 for n in PAPER_TABLE4}
+    manual = [n for n in MANUAL if n in rows]
+    print(f"rows: {len(rows)} of 27; manual curricula: {len(manual)} of 24\n")
+
+    print("| row | dlmkit (mean over seeds) | paper |")
+    print("|---|---|---|")
+    for n in ("NC", "PP1", "PP2"):
+        if n in rows:
+            print(f"| {n} | {rows[n]['mean_rate']:.3f} | {paper[n]:.3f} |")
+    if manual:
+        ours = sorted(manual, key=lambda n: rows[n]["mean_rate"])
+        theirs = sorted(manual, key=lambda n: paper[n])
+        for what, pick in (("best", -1), ("worst", 0)):
+            a, b = ours[pick], theirs[pick]
+            print(
+                f"| {what} manual | {a} {rows[a]['mean_rate']:.3f} (paper's {b}: "
+                f"{rows[b]['mean_rate']:.3f}) | {b} {paper[b]:.3f} ({a}: {paper[a]:.3f}) |"
+            )
+        below = sum(rows[n]["mean_rate"] < rows["NC"]["mean_rate"] for n in manual if "NC" in rows)
+        paper_below = sum(paper[n] < paper["NC"] for n in manual)
+        print(f"| manual rows below NC | {below} of {len(manual)} | {paper_below} |")
+    print()
+
+    if len(manual) >= 3:
+        x = [rows[n]["mean_rate"] for n in manual]
+        y = [paper[n] for n in manual]
+        rho, p_rho = stats.spearmanr(x, y)
+        tau, p_tau = stats.kendalltau(x, y)
+        print(
+            f"ordering of the manual curricula against the paper's: Spearman rho {rho:+.2f} "
+            f"(p {p_rho:.2f}), Kendall tau {tau:+.2f} (p {p_tau:.2f})"
+        )
+        groups = [list(per_seed(rows[n]).values()) for n in manual]
+        f, p_f = stats.f_oneway(*groups)
+        spread = np.ptp(x)
+        within = np.sqrt(np.mean([np.var(g, ddof=1) for g in groups]))
+        print(
+            f"do the manual curricula differ? one-way ANOVA over their per-seed rates: F {f:.2f}, "
+            f"p {p_f:.2f}; row means span {100 * spread:.1f} points, seed-to-seed SD within a "
+            f"row {100 * within:.1f} points (paper's rows span "
+            f"{100 * (max(y) - min(y)):.1f} points)"
+        )
+        for key, names in (("shape", ("U", "CV", "CC")), ("order", ("U", "I", "D"))):
+            parts = []
+            for g in names:
+                if key == "shape":
+                    members = [n for n in manual if n.rstrip("123")[:-1] == g]
+                else:
+                    members = [n for n in manual if n.rstrip("123")[-1] == g]
+                if members:
+                    ours_g = np.mean([rows[n]["mean_rate"] for n in members])
+                    paper_g = np.mean([paper[n] for n in members])
+                    parts.append(f"{g}* {ours_g:.3f} (paper {paper_g:.3f}, {len(members)} rows)")
+            print(f"by {key}: " + "; ".join(parts))
+        print()
+
+    print("paired by seed:")
+    best = max(manual, key=lambda n: rows[n]["mean_rate"]) if manual else None
+    for a, b in (("PP2", "PP1"), ("PP1", "NC"), ("PP2", "NC"), (best, "NC")):
+        if a is not None:
+            print(f"  {a} - {b}: {paired(rows, a, b)}")
+
+
+if __name__ == "__main__":
+    main()
