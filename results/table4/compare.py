@@ -14,9 +14,17 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from dlmkit.curriculum.presets import LENGTH_CODES, PARTITION_CODES
 from dlmkit.experiments.report import PAPER_TABLE4, mean_interval
 
 MANUAL = [n for n in PAPER_TABLE4 if n not in ("NC", "PP1", "PP2")]
+
+#: Ways to group the manual curricula (name = partition + lengths, e.g. CVI2).
+GROUPINGS = {
+    "partition": lambda n: PARTITION_CODES[n[:-2]],
+    "stage lengths": lambda n: {"U": "uniform", "I": "increasing", "D": "decreasing"}[n[-2]],
+    "stages": lambda n: f"{len(LENGTH_CODES[n[-2:]])} stages",
+}
 
 
 def per_seed(row: dict) -> dict[int, float]:
@@ -42,6 +50,11 @@ def paired(rows: dict[str, dict], a: str, b: str) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("table", type=Path, help="table.json written by dlmkit table4")
+    ap.add_argument(
+        "--starts",
+        type=Path,
+        help="folder of starts.csv and outcomes.csv (export_starts.py): success by start",
+    )
     args = ap.parse_args()
     rows = {r["preset"]: r for r in json.loads(args.table.read_text()) if "/" not in r["preset"]}
     paper = {n: PAPER_TABLE4[n][0] / 200 for n in PAPER_TABLE4}
@@ -86,17 +99,13 @@ def main() -> None:
             f"row {100 * within:.1f} points (paper's rows span "
             f"{100 * (max(y) - min(y)):.1f} points)"
         )
-        for key, names in (("shape", ("U", "CV", "CC")), ("order", ("U", "I", "D"))):
+        for key, group in GROUPINGS.items():
             parts = []
-            for g in names:
-                if key == "shape":
-                    members = [n for n in manual if n.rstrip("123")[:-1] == g]
-                else:
-                    members = [n for n in manual if n.rstrip("123")[-1] == g]
-                if members:
-                    ours_g = np.mean([rows[n]["mean_rate"] for n in members])
-                    paper_g = np.mean([paper[n] for n in members])
-                    parts.append(f"{g}* {ours_g:.3f} (paper {paper_g:.3f}, {len(members)} rows)")
+            for g in sorted({group(n) for n in manual}, key=str):
+                members = [n for n in manual if group(n) == g]
+                ours_g = np.mean([rows[n]["mean_rate"] for n in members])
+                paper_g = np.mean([paper[n] for n in members])
+                parts.append(f"{g}: {ours_g:.3f} (paper {paper_g:.3f}, {len(members)} rows)")
             print(f"by {key}: " + "; ".join(parts))
         print()
 
@@ -105,6 +114,52 @@ def main() -> None:
     for a, b in (("PP2", "PP1"), ("PP1", "NC"), ("PP2", "NC"), (best, "NC")):
         if a is not None:
             print(f"  {a} - {b}: {paired(rows, a, b)}")
+
+    if args.starts:
+        print()
+        by_start(args.starts)
+
+
+def by_start(folder: Path) -> None:
+    """Success on the near and far half of the starts by Euclidean distance ratio (the layer
+    the manual curricula train on), and how much the runs fail on the same starts."""
+    import csv
+
+    with open(folder / "starts.csv") as fh:
+        starts = list(csv.DictReader(fh))
+    ratio = np.array([float(r["euclidean_ratio"]) for r in starts])
+    clearance = np.array([float(r["clearance"]) for r in starts])
+    runs: dict[str, list[np.ndarray]] = {}
+    with open(folder / "outcomes.csv") as fh:
+        for r in csv.DictReader(fh):
+            runs.setdefault(r["preset"], []).append(np.array([c == "1" for c in r["outcomes"]]))
+    far = ratio >= 0.5
+    print(f"success by start (Euclidean ratio < 0.5: {(~far).sum()} starts, >= 0.5: {far.sum()}):")
+    groups = {"NC": ["NC"], "PP1": ["PP1"], "PP2": ["PP2"]}
+    for key, group in GROUPINGS.items():
+        for n in runs:
+            if n in MANUAL:
+                groups.setdefault(f"{key} {group(n)}", []).append(n)
+    for label, names in groups.items():
+        won = np.array([o for n in names for o in runs.get(n, [])])
+        if len(won):
+            print(
+                f"  {label}: near {won[:, ~far].mean():.3f}, far {won[:, far].mean():.3f} "
+                f"({len(won)} runs)"
+            )
+    every = np.array([o for v in runs.values() for o in v])
+    fail = 1 - every.mean(axis=0)  # share of runs that fail each start
+    hard = fail >= 0.5
+    print(
+        f"  {hard.sum()} of {len(fail)} starts are failed by at least half of the {len(every)} "
+        f"runs and hold {(1 - every[:, hard]).sum() / max((1 - every).sum(), 1):.0%} of all "
+        f"failures; {(fail == 0).sum()} starts are solved by every run"
+    )
+    print(
+        f"  median clearance (m) of those starts {np.median(clearance[hard]):.2f}, of the others "
+        f"{np.median(clearance[~hard]):.2f}; median Euclidean ratio {np.median(ratio[hard]):.2f} "
+        f"and {np.median(ratio[~hard]):.2f}"
+    )
 
 
 if __name__ == "__main__":
