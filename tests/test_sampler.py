@@ -270,9 +270,24 @@ def test_exhausted_attempts_raise_a_clear_error():
     )
     dlm = build_dlm(m)
     s = StartSampler(dlm, m, yaw=math.pi / 2, seed=0, attempts=20)
-    with pytest.raises(SamplingError, match=r"only 0 of 3 collision-free poses in 60 tries"):
+    # no pose at all after `attempts` tries: the band is given up on, whatever n asks for
+    with pytest.raises(SamplingError, match=r"only 0 of 3 collision-free poses in 20 tries"):
         s.sample(0.0, 1.0, n=3)
     assert _shapely_free(m, m.object, StartSampler(dlm, m, yaw=0.0).sample(0, 1, n=50)).all()
+
+
+def test_a_band_where_few_poses_fit_never_runs_out(warehouse):
+    """The warehouse's 22 cells nearest the goal (Euclidean ratio < 1/16, the first band of
+    the paper's CVU2) hold the pallet at few yaws: about 6 % of the drawn poses are free, so 100
+    checks per pose failed about one draw in 800 and stopped a training run."""
+    from dlmkit.rl.settings import setting
+
+    dlm = build_dlm(warehouse, wall_band=setting("tuned").wall_band)
+    s = StartSampler(dlm, warehouse, layer="euclidean", seed=0)
+    assert s.cells(0.0, 0.0625)[0].size == 22
+    poses = np.array([s.sample(0.0, 0.0625) for _ in range(3000)])  # old budget: ~4 failures
+    assert _shapely_free(warehouse, warehouse.object, poses).all()
+    assert (s.value_of(poses, "euclidean") < 0.0625).all()
 
 
 @pytest.mark.parametrize("side", ["any", "behind"])
