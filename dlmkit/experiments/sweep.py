@@ -221,9 +221,10 @@ def run_sweep(
     import multiprocessing
 
     ctx = multiprocessing.get_context("spawn")  # no torch or pymunk state forked into workers
-    with ProcessPoolExecutor(
+    pool = ProcessPoolExecutor(
         max_workers=jobs, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)
-    ) as pool:
+    )
+    try:
         pending: dict[Future, tuple[RunSpec, float]] = {}
         queue = list(todo)
         while queue or pending:
@@ -235,6 +236,14 @@ def run_sweep(
             for fut in done:
                 spec, began = pending.pop(fut)
                 record(spec, fut.result, began)
+    except BaseException:
+        # Ctrl-C or a kill: stop the workers now rather than wait for their runs to end;
+        # each run resumes from its last checkpoint in the next sweep, as after a crash.
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.kill()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
     report(line(0) + f" ({(time.time() - start) / 60:.1f} min)")
     return outcome
 
