@@ -120,3 +120,24 @@ def test_export_starts_refuses_runs_tested_on_other_starts(two_runs, tmp_path):
 def _table(folder):
     (folder / "table.json").write_text(json.dumps([_row("NC", [150]), _row("UU1", [120])]))
     return folder / "table.json"
+
+
+def test_training_counts_the_episodes_that_started_at_the_goal(tmp_path):
+    for preset, steps in (("UU1", [1, 1, 30, 12]), ("NC", [5, 1, 40, 40])):
+        d = tmp_path / f"tuned-{preset}-s0"
+        d.mkdir()
+        won = [1, 1, 0, 1] if preset == "UU1" else [1, 0, 1, 1]
+        rows = "".join(
+            f"{i + 1},{n},{w}\n" for i, (n, w) in enumerate(zip(steps, won, strict=True))
+        )
+        (d / "log.csv").write_text("episode,steps,success\n" + rows)
+        (d / "eval.json").write_text("{}")
+    (tmp_path / "tuned-PP1-s0").mkdir()  # unfinished: left out
+    (tmp_path / "tuned-PP1-s0" / "log.csv").write_text("episode,steps,success\n1,1,1\n")
+    r = _script("training.py", tmp_path)
+    assert r.returncode == 0, r.stderr
+    lines = [line for line in r.stdout.splitlines() if line.startswith("| ") and "runs" not in line]
+    assert lines == [
+        "| NC | 1 | 4 | 86 | 0 (0%) | 0.75 |",  # a first-step failure does not count
+        "| UU1 | 1 | 4 | 44 | 2 (50%) | 0.75 |",
+    ]
