@@ -56,11 +56,18 @@ def test_compare_orders_the_rows_against_the_papers(tmp_path):
 
 
 def test_compare_on_a_partial_table(tmp_path):
-    (tmp_path / "table.json").write_text(json.dumps([_row("NC", [150]), _row("UU1", [120])]))
-    r = _script("compare.py", tmp_path / "table.json")
+    (tmp_path / "table.json").write_text(
+        json.dumps([_row("NC", [150, 160]), _row("UU1", [120]), _row("PP2", [170, 180])])
+    )
+    (tmp_path / "nc2000.json").write_text(json.dumps([_row("NC", [160, 166])]))
+    extra = f"NC2000={tmp_path / 'nc2000.json'}"
+    r = _script("compare.py", tmp_path / "table.json", "--extra", extra)
     assert r.returncode == 0, r.stderr
-    assert "rows: 2 of 27; manual curricula: 1 of 24" in r.stdout
+    assert "rows: 4 of 27; manual curricula: 1 of 24" in r.stdout
     assert "PP2 - PP1: n/a (a row is missing)" in r.stdout
+    assert "| NC2000 | 0.815 | nan |" in r.stdout
+    # t(1) = 12.706, SD of (5, 7) = sqrt(2): 6 ± 12.7
+    assert "PP2 - NC2000: +6.0 [-6.7, +18.7] points (seeds +5.0, +7.0)" in r.stdout
 
 
 @pytest.fixture

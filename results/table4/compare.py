@@ -55,17 +55,30 @@ def main() -> None:
         type=Path,
         help="folder of starts.csv and outcomes.csv (export_starts.py): success by start",
     )
+    ap.add_argument(
+        "--extra",
+        action="append",
+        default=[],
+        metavar="NAME=TABLE",
+        help="the first row of another table.json under its own name (e.g. NC at 2000 "
+        "episodes: NC2000=runs/table4-nc2000/table.json), paired with PP2",
+    )
     args = ap.parse_args()
     rows = {r["preset"]: r for r in json.loads(args.table.read_text()) if "/" not in r["preset"]}
+    extra = []
+    for item in args.extra:
+        name, _, path = item.partition("=")
+        rows[name] = {**json.loads(Path(path).read_text())[0], "preset": name}
+        extra.append(name)
     paper = {n: PAPER_TABLE4[n][0] / 200 for n in PAPER_TABLE4}
     manual = [n for n in MANUAL if n in rows]
     print(f"rows: {len(rows)} of 27; manual curricula: {len(manual)} of 24\n")
 
     print("| row | dlmkit (mean over seeds) | paper |")
     print("|---|---|---|")
-    for n in ("NC", "PP1", "PP2"):
+    for n in ("NC", "PP1", "PP2", *extra):
         if n in rows:
-            print(f"| {n} | {rows[n]['mean_rate']:.3f} | {paper[n]:.3f} |")
+            print(f"| {n} | {rows[n]['mean_rate']:.3f} | {paper.get(n, float('nan')):.3f} |")
     if manual:
         ours = sorted(manual, key=lambda n: rows[n]["mean_rate"])
         theirs = sorted(manual, key=lambda n: paper[n])
@@ -111,7 +124,8 @@ def main() -> None:
 
     print("paired by seed:")
     best = max(manual, key=lambda n: rows[n]["mean_rate"]) if manual else None
-    for a, b in (("PP2", "PP1"), ("PP1", "NC"), ("PP2", "NC"), (best, "NC")):
+    pairs = [("PP2", "PP1"), ("PP1", "NC"), ("PP2", "NC"), (best, "NC")]
+    for a, b in pairs + [("PP2", name) for name in extra]:
         if a is not None:
             print(f"  {a} - {b}: {paired(rows, a, b)}")
 
