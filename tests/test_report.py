@@ -81,3 +81,33 @@ def test_t_interval_beyond_eleven_seeds_is_student_not_normal():
     m, half = mean_interval(x)
     sd = math.sqrt(sum((v - m) ** 2 for v in x) / 14)
     assert half == pytest.approx(2.144787 * sd / math.sqrt(15), rel=1e-6)
+
+
+def test_curves_in_panels_by_region_partition(tmp_path):
+    """table4's curves.png: a row per region partition present (with NC and PP1 beside its
+    curricula) and one for the presets that are no manual curriculum, as in Fig. 6."""
+    pytest.importorskip("matplotlib")
+    from dlmkit.experiments.report import curve_panels
+    from dlmkit.rl.plot import plot_runs
+
+    names = ["NC", "UU1", "UD2", "CCI3", "PP1", "PP2"]
+    panels = curve_panels(names)
+    assert panels == {
+        "uniform partition": ["UU1", "UD2", "NC", "PP1"],
+        "concave partition": ["CCI3", "NC", "PP1"],
+        "no manual curriculum": ["NC", "PP1", "PP2"],
+    }
+    assert curve_panels(["NC", "PP1", "band:0:0.5"]) is None
+    runs = []
+    for name in names:
+        d = tmp_path / name
+        d.mkdir()
+        (d / "config.json").write_text(json.dumps({"curriculum": name, "setting": "tuned"}))
+        rows = "".join(f"{i},{i % 3},{i % 2},0.5,0\n" for i in range(1, 41))
+        (d / "log.csv").write_text("episode,return,success,success_rate,stage\n" + rows)
+        runs.append(d)
+    import matplotlib.image
+
+    out = plot_runs(runs, tmp_path / "curves.png", group=True, panels=panels)
+    height, width = matplotlib.image.imread(out).shape[:2]
+    assert round(height / width * 11 / 4) == 3  # three rows of two 11 x 4 inch plots

@@ -28,7 +28,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         "once, each claimed before it starts (two sweeps over one OUT never train a run twice); "
         "finished runs are kept, unfinished ones resumed, so the command can be re-run after "
         "an interruption. Writes OUT/table.md, table.csv, table.json, table.png (the rows "
-        "with their intervals and the paper's values) and curves.png (grouped curves), and "
+        "with their intervals and the paper's values) and curves.png (grouped curves; a row per "
+        "region partition as in the paper's Fig. 6 when manual curricula are among them), and "
         "appends the command, dlmkit commit and package versions of each sitting to "
         "OUT/sittings.jsonl.",
         formatter_class=HelpFormatter,
@@ -95,7 +96,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from ..curriculum import preset_names
-    from ..experiments.report import collect, folder_name, write_report
+    from ..experiments.report import collect, curve_panels, folder_name, write_report
     from ..rl.settings import config_changes
 
     names = [n.upper() for n in args.presets]
@@ -169,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
     if runs:  # the learning curves, one per preset (and varied field), the paper's Fig. 6
         from ..rl.plot import plot_runs
 
-        plot_runs(runs, out / "curves.png", group=True)
+        plot_runs(runs, out / "curves.png", group=True, panels=curve_panels(names))
     print((out / "table.md").read_text())
     return 1 if not args.collect and outcome["failed"] else 0
 

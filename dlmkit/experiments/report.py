@@ -12,7 +12,14 @@ from typing import Any
 
 from ..errors import CheckpointError
 
-__all__ = ["collect", "write_report", "folder_name", "mean_interval", "PAPER_TABLE4"]
+__all__ = [
+    "collect",
+    "write_report",
+    "folder_name",
+    "mean_interval",
+    "curve_panels",
+    "PAPER_TABLE4",
+]
 
 #: The paper's Table 4: successes of 200 test episodes, mean robot and pallet travel (m).
 PAPER_TABLE4: dict[str, tuple[int, float, float]] = {
@@ -246,6 +253,34 @@ def write_report(out: Path, rows: list[dict[str, Any]]) -> None:
             )
     if rows:
         bar_chart(rows, out / "table.png")
+
+
+def curve_panels(names: list[str]) -> dict[str, list[str]] | None:
+    """The rows of a Fig. 6-style figure for these presets: the manual curricula of each region
+    partition beside NC and PP1, then every other preset (NC, PP1, PP2, ...) on its own row;
+    None (one row of all) when no manual curriculum is among them.
+
+    Examples
+    --------
+    >>> curve_panels(["NC", "UU1", "CVD2", "PP1", "PP2"])
+    {'uniform partition': ['UU1', 'NC', 'PP1'], 'convex partition': ['CVD2', 'NC', 'PP1'], \
+'no manual curriculum': ['NC', 'PP1', 'PP2']}
+    """
+    from ..curriculum.presets import LENGTH_CODES, PARTITION_CODES
+
+    manual = {p + c for p in PARTITION_CODES for c in LENGTH_CODES}
+    if not manual & set(names):
+        return None
+    beside = [n for n in ("NC", "PP1") if n in names]
+    panels = {}
+    for code, partition in PARTITION_CODES.items():
+        members = [n for n in names if n in manual and n[:-2] == code]
+        if members:
+            panels[f"{partition} partition"] = members + beside
+    others = [n for n in names if n not in manual]
+    if others:
+        panels["no manual curriculum"] = others
+    return panels
 
 
 def paper_rate(label: str) -> float | None:

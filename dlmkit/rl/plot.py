@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -57,17 +57,21 @@ def _moving_mean(x: np.ndarray, window: int) -> np.ndarray:
 
 
 def _label(run: Path) -> tuple[str, str]:
-    """(group label, run label) from the run's config."""
+    """(curriculum, group label) from the run's config."""
     try:
         cfg = json.loads((run / "config.json").read_text())
-        group = f"{cfg.get('curriculum')} ({cfg.get('setting')})"
-        return group, f"{group} s{cfg.get('seed')}"
+        return str(cfg.get("curriculum")), f"{cfg.get('curriculum')} ({cfg.get('setting')})"
     except (OSError, ValueError):
         return run.name, run.name
 
 
 def plot_runs(
-    runs: Sequence[str | Path], out: str | Path, *, window: int = 30, group: bool = False
+    runs: Sequence[str | Path],
+    out: str | Path,
+    *,
+    window: int = 30,
+    group: bool = False,
+    panels: Mapping[str, Sequence[str]] | None = None,
 ) -> Path:
     """Plot the average reward and the success rate of training runs, one PNG.
 
@@ -81,6 +85,10 @@ def plot_runs(
         Episodes in the moving average of the reward and of the success rate.
     group : bool
         Average runs of the same curriculum and setting (the seeds), shading their range.
+    panels : mapping of str to sequence of str, optional
+        One row of plots per entry, titled by its key, drawing the runs whose curriculum is
+        in its value (the paper's Fig. 6 has one per region partition); default: one row of
+        every run.
 
     Returns
     -------
@@ -91,14 +99,45 @@ def plot_runs(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    curves: dict[str, list[dict[str, np.ndarray]]] = {}
+    curves: dict[str, tuple[str, list[dict[str, np.ndarray]]]] = {}
     for r in runs:
         r = Path(r)
         log = read_log(r)
-        g, _ = _label(r)
+        curriculum, g = _label(r)
         # Without grouping every run is its own curve, named by its directory.
-        curves.setdefault(g if group else r.name, []).append(log)
-    fig, (ax_r, ax_s) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+        curves.setdefault(g if group else r.name, (curriculum, []))[1].append(log)
+    rows = dict(panels) if panels else {"": None}
+    fig, axes = plt.subplots(
+        len(rows), 2, figsize=(11, 4 * len(rows)), squeeze=False, constrained_layout=True
+    )
+    for (title, members), (ax_r, ax_s) in zip(rows.items(), axes, strict=True):
+        chosen = {k: logs for k, (c, logs) in curves.items() if members is None or c in members}
+        if members is not None:  # in the panel's order
+            rank = {c: i for i, c in enumerate(members)}
+            chosen = dict(sorted(chosen.items(), key=lambda kv: rank[curves[kv[0]][0]]))
+        if len(chosen) > 10:  # more curves than the default colour cycle
+            ax_r.set_prop_cycle(color=plt.cm.tab20(np.linspace(0, 1, 20)))
+            ax_s.set_prop_cycle(color=plt.cm.tab20(np.linspace(0, 1, 20)))
+        _draw(ax_r, ax_s, chosen, window, group)
+        head = f"{title}: " if title else ""
+        ax_r.set(xlabel="episode", ylabel=f"average reward (last {window} episodes)")
+        ax_r.set_title(f"{head}reward")
+        ax_s.set(
+            xlabel="episode", ylabel=f"success rate (last {window} episodes)", ylim=(-0.02, 1.02)
+        )
+        ax_s.set_title(f"{head}success")
+        for ax in (ax_r, ax_s):
+            ax.grid(alpha=0.3)
+        if chosen:
+            ax_s.legend(fontsize=8, loc="best", ncol=2 if len(chosen) > 6 else 1)
+    out = Path(out)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=120, format=Path(out).suffix.lstrip(".").lower() or "png")
+    plt.close(fig)
+    return out
+
+
+def _draw(ax_r, ax_s, curves: dict[str, list[dict[str, np.ndarray]]], window: int, group: bool):
     for label, logs in curves.items():
         n = min(len(log["episode"]) for log in logs)
         ep = logs[0]["episode"][:n]
@@ -115,18 +154,3 @@ def plot_runs(
             for k in np.flatnonzero(np.diff(stage) != 0):
                 for ax in (ax_r, ax_s):
                     ax.axvline(ep[k + 1], color="0.6", ls=":", lw=1)
-    ax_r.set(xlabel="episode", ylabel=f"average reward (last {window} episodes)", title="Reward")
-    ax_s.set(
-        xlabel="episode",
-        ylabel=f"success rate (last {window} episodes)",
-        title="Success",
-        ylim=(-0.02, 1.02),
-    )
-    for ax in (ax_r, ax_s):
-        ax.grid(alpha=0.3)
-    ax_s.legend(fontsize=8, loc="best")
-    out = Path(out)
-    with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=120, format=Path(out).suffix.lstrip(".").lower() or "png")
-    plt.close(fig)
-    return out
