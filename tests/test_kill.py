@@ -135,10 +135,10 @@ def test_an_interrupted_sweep_stops_now_and_resumes(tmp_path, sig):
         time.sleep(0.05)
     assert proc.poll() is None, "the sweep ended before it could be interrupted"
     proc.send_signal(sig)
-    began = time.monotonic()
-    proc.wait(timeout=30)
-    assert time.monotonic() - began < 10
+    assert proc.wait(timeout=30) == 130
     _no_orphans(runs)
+    # it stopped mid-run: a sweep that waited for its runs would have trained and tested them
+    assert _rows([r / "log.csv" for r in runs]) < 2 * 150
     assert not any((r / "eval.json").exists() for r in runs)
     last = subprocess.run(_dlmkit(*args), capture_output=True, text=True, timeout=600)
     assert last.returncode == 0, last.stderr

@@ -237,11 +237,21 @@ def run_sweep(
                 spec, began = pending.pop(fut)
                 record(spec, fut.result, began)
     except BaseException:
-        # Ctrl-C or a kill: stop the workers now rather than wait for their runs to end;
-        # each run resumes from its last checkpoint in the next sweep, as after a crash.
-        for proc in list((getattr(pool, "_processes", None) or {}).values()):
-            proc.kill()
+        # Ctrl-C or a kill: interrupt the workers' runs now rather than wait for them to end
+        # (each resumes from its last checkpoint in the next sweep); a worker that has not
+        # left within seconds is killed, as after a crash.
+        import signal
+
+        workers = list((getattr(pool, "_processes", None) or {}).values())
+        for proc in workers:
+            if proc.is_alive():
+                os.kill(proc.pid, signal.SIGINT)
         pool.shutdown(wait=False, cancel_futures=True)
+        deadline = time.monotonic() + 5.0
+        for proc in workers:
+            proc.join(max(0.0, deadline - time.monotonic()))
+            if proc.is_alive():
+                proc.kill()
         raise
     pool.shutdown()
     report(line(0) + f" ({(time.time() - start) / 60:.1f} min)")
