@@ -28,6 +28,7 @@ def _fabricate(out, preset, seed, successes, total=200):
                 "robot_travel": 10.0 + seed,
                 "object_travel": 4.0,
                 "train_episodes": 1000,
+                "train_env_steps": 30000 + seed,
                 "train_wall_time": 360.0,
             }
         )
@@ -65,6 +66,7 @@ def test_report_numbers_from_fabricated_runs(tmp_path):
     with open(tmp_path / "table.csv", newline="") as fh:
         table = {r["preset"]: r for r in csv.DictReader(fh)}
     assert table["NC"]["seeds"] == "0 1 2" and float(table["NC"]["mean_rate"]) == 0.8
+    assert table["NC"]["env_steps"] == "30000 30001 30002" and table["PP1"]["env_steps"] == "30001"
     assert float(table["NC"]["paper_rate"]) == pytest.approx(0.73)  # the paper's NC
     assert table["UU1"]["seed_ci_low"] == "" and table["UU1"]["paper_rate"] != ""
     assert json.loads((tmp_path / "table.json").read_text())[0]["pooled"] == "480/600"

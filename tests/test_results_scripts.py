@@ -32,6 +32,7 @@ def _row(preset, successes):
         "seeds": list(range(len(successes))),
         "per_seed": [f"{k}/200" for k in successes],
         "mean_rate": sum(successes) / 200 / len(successes),
+        "train_env_steps": [100 * k for k in successes],  # more training, more success
     }
 
 
@@ -45,6 +46,7 @@ def test_compare_orders_the_rows_against_the_papers(tmp_path):
     out = r.stdout
     assert "rows: 27 of 27; manual curricula: 24 of 24" in out
     assert "Spearman rho +1.00" in out and "Kendall tau +1.00" in out
+    assert "env steps against test success over 27 rows: Spearman rho +1.00" in out
     assert "| manual rows below NC | 24 of 24 | 24 |" in out
     assert "| best manual | UI1 0.725 (paper's UI1: 0.725) | UI1 0.725" in out
     assert "| worst manual | CCI3 0.235" in out

@@ -104,6 +104,7 @@ def collect(
                 "robot_travel": sum(r["robot_travel"] for r in runs) / len(runs),
                 "object_travel": sum(r["object_travel"] for r in runs) / len(runs),
                 "train_episodes": [r.get("train_episodes") for r in runs],
+                "train_env_steps": [r.get("train_env_steps") for r in runs],
                 "wall_time_min": [round((r.get("train_wall_time") or 0) / 60, 1) for r in runs],
             }
         )
@@ -228,6 +229,7 @@ def write_report(out: Path, rows: list[dict[str, Any]]) -> None:
                 "robot_travel",
                 "object_travel",
                 "episodes",
+                "env_steps",
                 "wall_time_min",
                 "paper_rate",
             ]
@@ -247,6 +249,7 @@ def write_report(out: Path, rows: list[dict[str, Any]]) -> None:
                     f"{r['robot_travel']:.3f}",
                     f"{r['object_travel']:.3f}",
                     " ".join(str(e) for e in r["train_episodes"]),
+                    " ".join(str(e) for e in r.get("train_env_steps", [])),
                     " ".join(str(w) for w in r["wall_time_min"]),
                     "" if paper_rate(r["preset"]) is None else f"{paper_rate(r['preset']):.3f}",
                 ]

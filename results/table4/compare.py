@@ -112,6 +112,20 @@ def main() -> None:
             f"row {100 * within:.1f} points (paper's rows span "
             f"{100 * (max(y) - min(y)):.1f} points)"
         )
+        steps = {
+            n: np.mean(r["train_env_steps"]) for n, r in rows.items() if r.get("train_env_steps")
+        }
+        if len(steps) >= 3:
+            names = [n for n in rows if n in steps]
+            rho_s, p_s = stats.spearmanr(
+                [steps[n] for n in names], [rows[n]["mean_rate"] for n in names]
+            )
+            few = min(names, key=steps.get)
+            print(
+                f"training env steps against test success over {len(names)} rows: Spearman rho "
+                f"{rho_s:+.2f} (p {p_s:.2f}); fewest: {few} {steps[few]:.0f} steps, "
+                f"{rows[few]['mean_rate']:.3f}"
+            )
         for key, group in GROUPINGS.items():
             parts = []
             for g in sorted({group(n) for n in manual}, key=str):
