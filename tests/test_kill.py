@@ -129,7 +129,10 @@ def test_an_interrupted_sweep_stops_now_and_resumes(tmp_path, sig):
     args = ["table4", "--out", out, "--map", "room", "--presets", "NC", "--seeds", 0, 1]
     args += ["--episodes", 150, "--test-episodes", 2, "--jobs", 2, *SMALL]
     runs = [out / f"tuned-NC-s{s}" for s in (0, 1)]
-    proc = subprocess.Popen(_dlmkit(*args), stderr=subprocess.DEVNULL)
+    # a shell's background job inherits SIGINT ignored; a user's Ctrl-C reaches a sweep that
+    # was started in the foreground, so the test starts it with the default disposition
+    default_sigint = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)  # noqa: E731
+    proc = subprocess.Popen(_dlmkit(*args), stderr=subprocess.DEVNULL, preexec_fn=default_sigint)
     give_up = time.monotonic() + 120
     while _rows([r / "log.csv" for r in runs]) < 6 and time.monotonic() < give_up:
         time.sleep(0.05)
