@@ -105,7 +105,7 @@ def main() -> None:
         groups = [list(per_seed(rows[n]).values()) for n in manual]
         f, p_f = stats.f_oneway(*groups)
         spread = np.ptp(x)
-        within = np.sqrt(np.mean([np.var(g, ddof=1) for g in groups]))
+        within = np.sqrt(np.mean([np.var(g, ddof=1) for g in groups if len(g) > 1]))
         print(
             f"do the manual curricula differ? one-way ANOVA over their per-seed rates: F {f:.2f}, "
             f"p {p_f:.2f}; row means span {100 * spread:.1f} points, seed-to-seed SD within a "
