@@ -163,7 +163,7 @@ def by_start(folder: Path) -> None:
             runs.setdefault(r["preset"], []).append(np.array([c == "1" for c in r["outcomes"]]))
     far = ratio >= 0.5
     print(f"success by start (Euclidean ratio < 0.5: {(~far).sum()} starts, >= 0.5: {far.sum()}):")
-    groups = {"NC": ["NC"], "PP1": ["PP1"], "PP2": ["PP2"]}
+    groups = {n: [n] for n in PAPER_TABLE4 if n in runs}  # every row, then the groupings
     for key, group in GROUPINGS.items():
         for n in runs:
             if n in MANUAL:
