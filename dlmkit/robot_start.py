@@ -42,7 +42,9 @@ def outline_distance(points: np.ndarray, footprint: Footprint, pose: Sequence[fl
     x, y, yaw = (float(v) for v in pose)
     if footprint.is_disc:
         return np.hypot(p[:, 0] - x, p[:, 1] - y) - footprint.radius
-    # Points into the body frame, so that the footprint itself never moves.
+    # Points into the body frame, so that the footprint itself never moves. Written out rather
+    # than maps.rotate: the matrix product rounds differently (1e-15 m), and robot starts must
+    # stay those of the runs already made.
     c, s = math.cos(yaw), math.sin(yaw)
     dx, dy = p[:, 0] - x, p[:, 1] - y
     q = np.column_stack((c * dx + s * dy, -s * dx + c * dy))
@@ -61,6 +63,7 @@ def outline_distance(points: np.ndarray, footprint: Footprint, pose: Sequence[fl
 
 
 def check_yaw(yaw: Any, name: str, named: tuple[str, ...]) -> str | float:
+    """``yaw`` as one of the ``named`` modes or a finite angle (float); ConfigError otherwise."""
     if isinstance(yaw, str):
         if yaw not in named:
             raise ConfigError(

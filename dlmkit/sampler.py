@@ -361,7 +361,7 @@ class StartSampler:
                     f"collision-free poses in {tried} tries ({idx.size} cells, yaw "
                     f"{yaw_mode!r}); widen the band, {hint}or raise attempts"
                 )
-            left = budget - tried if got else min(budget, self.attempts) - tried
+            left = (budget if got else self.attempts) - tried  # budget >= attempts
             m = min(left, max(_MIN_ROUND, int((count - got) * _SURPLUS)))
             pick = idx[rng.integers(idx.size, size=m)]
             jitter = rng.uniform(-0.5 + _EDGE, 0.5 - _EDGE, size=(m, 2)) * res

@@ -249,7 +249,7 @@ def write_report(out: Path, rows: list[dict[str, Any]]) -> None:
                     f"{r['robot_travel']:.3f}",
                     f"{r['object_travel']:.3f}",
                     " ".join(str(e) for e in r["train_episodes"]),
-                    " ".join(str(e) for e in r.get("train_env_steps", [])),
+                    " ".join(str(e) for e in r["train_env_steps"]),
                     " ".join(str(w) for w in r["wall_time_min"]),
                     "" if paper_rate(r["preset"]) is None else f"{paper_rate(r['preset']):.3f}",
                 ]

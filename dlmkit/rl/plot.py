@@ -111,13 +111,13 @@ def plot_runs(
         len(rows), 2, figsize=(11, 4 * len(rows)), squeeze=False, constrained_layout=True
     )
     for (title, members), (ax_r, ax_s) in zip(rows.items(), axes, strict=True):
-        chosen = {k: logs for k, (c, logs) in curves.items() if members is None or c in members}
+        shown = [(k, c) for k, (c, _) in curves.items() if members is None or c in members]
         if members is not None:  # in the panel's order
-            rank = {c: i for i, c in enumerate(members)}
-            chosen = dict(sorted(chosen.items(), key=lambda kv: rank[curves[kv[0]][0]]))
+            shown.sort(key=lambda kc: list(members).index(kc[1]))
+        chosen = {k: curves[k][1] for k, _ in shown}
         if len(chosen) > 10:  # more curves than the default colour cycle
-            ax_r.set_prop_cycle(color=plt.cm.tab20(np.linspace(0, 1, 20)))
-            ax_s.set_prop_cycle(color=plt.cm.tab20(np.linspace(0, 1, 20)))
+            for ax in (ax_r, ax_s):
+                ax.set_prop_cycle(color=plt.cm.tab20(np.linspace(0, 1, 20)))
         _draw(ax_r, ax_s, chosen, window, group)
         head = f"{title}: " if title else ""
         ax_r.set(xlabel="episode", ylabel=f"average reward (last {window} episodes)")
