@@ -12,13 +12,29 @@ Python, in the core, so that the config and the command line list them without t
   map's size or frame, so one network shape serves every map; unlike the paper's six floats
   it changes when robot and object turn together about the goal, so it tells the two sides of
   a wall apart.
+* ``ranges`` (25): the nine geodesic floats, then 8 range gaps round the object and 8 round
+  the robot (:mod:`dlmkit.sensing`: 0 touching, 1 free for 1.5 m or more).
+* ``ahead`` (13): the nine, then cos and sin of the directions to the points 0.5 m and 1.5 m
+  ahead along the object's route (:mod:`dlmkit.lookahead`).
+* ``sensing`` (29): the nine, the 16 gaps, then the two look-ahead directions. All in the
+  robot's frame and of one size on every map: what a policy needs to steer round obstacles it
+  has never met.
 """
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["Observation", "OBSERVATIONS", "frame_bounds", "features", "uses_path"]
+from .sensing import SensingOptions
+
+__all__ = [
+    "Observation",
+    "OBSERVATIONS",
+    "frame_bounds",
+    "features",
+    "uses_path",
+    "sensing_of",
+]
 
 
 class Observation:
@@ -33,12 +49,16 @@ class Observation:
         Floats after the six.
     uses_path : bool
         The extras read the path-length field (the env then builds it).
+    sensing : SensingOptions or None
+        What the extras read of the map round the bodies (:class:`dlmkit.sensing.MapSensing`;
+        the env then builds it per map), or None.
     """
 
     name = "paper"
     summary = "object and goal as seen from the robot"
     extra_size = 0
     uses_path = False
+    sensing: SensingOptions | None = None
 
     @property
     def size(self) -> int:
@@ -56,9 +76,10 @@ class Observation:
         object_yaw: float,
         yaw_factor: float,
         path: tuple[float, float, float] | None,
+        sensed: list[float] | None = None,
     ) -> list[float]:
         """The extras from cos and sin of the robot's heading, the object's yaw, 2π / its
-        symmetry period and the path-length field at the object."""
+        symmetry period, the path-length field at the object and the sensing features."""
         return []
 
 
@@ -70,7 +91,7 @@ class PoseObservation(Observation):
     def extra_bounds(self, dmax, lmax):
         return [-1.0] * 4, [1.0] * 4
 
-    def extra(self, ca, sa, object_yaw, yaw_factor, path):
+    def extra(self, ca, sa, object_yaw, yaw_factor, path, sensed=None):
         k = yaw_factor * object_yaw
         return [ca, sa, math.cos(k), math.sin(k)]
 
@@ -86,15 +107,57 @@ class GeodesicObservation(Observation):
     def extra_bounds(self, dmax, lmax):
         return [0.0, -1, -1], [lmax, 1, 1]
 
-    def extra(self, ca, sa, object_yaw, yaw_factor, path):
+    def extra(self, ca, sa, object_yaw, yaw_factor, path, sensed=None):
         length, ux, uy = path  # type: ignore[misc]
         return [length, ux * ca + uy * sa, uy * ca - ux * sa]
 
 
+class SensingObservation(GeodesicObservation):
+    """The geodesic floats, then what :class:`dlmkit.sensing.MapSensing` with ``sensing``
+    reads round the object and the robot."""
+
+    def __init__(self, name: str, summary: str, sensing: SensingOptions):
+        self.name, self.summary, self.sensing = name, summary, sensing
+        self.extra_size = GeodesicObservation.extra_size + sensing.size
+
+    def extra_bounds(self, dmax, lmax):
+        low, high = super().extra_bounds(dmax, lmax)
+        s_low, s_high = self.sensing.bounds()  # type: ignore[union-attr]
+        return low + s_low, high + s_high
+
+    def extra(self, ca, sa, object_yaw, yaw_factor, path, sensed=None):
+        return super().extra(ca, sa, object_yaw, yaw_factor, path) + sensed  # type: ignore[operator]
+
+
 #: The observations by name, in the order ``--help`` lists them.
 OBSERVATIONS: dict[str, Observation] = {
-    o.name: o for o in (Observation(), PoseObservation(), GeodesicObservation())
+    o.name: o
+    for o in (
+        Observation(),
+        PoseObservation(),
+        GeodesicObservation(),
+        SensingObservation(
+            "ranges",
+            "the geodesic floats, then range gaps round the object and the robot",
+            SensingOptions(lookahead=()),
+        ),
+        SensingObservation(
+            "ahead",
+            "the geodesic floats, then the route's direction 0.5 and 1.5 m ahead",
+            SensingOptions(object_rays=0, robot_rays=0),
+        ),
+        SensingObservation(
+            "sensing",
+            "the geodesic floats, the range gaps and the route ahead: for maps never seen",
+            SensingOptions(),
+        ),
+    )
 }
+
+
+def sensing_of(kind: str) -> SensingOptions | None:
+    """What the observation reads of the map round the bodies, or None."""
+    return OBSERVATIONS[kind].sensing
 
 
 def uses_path(kind: str) -> bool:
@@ -117,6 +180,7 @@ def features(
     *,
     yaw_factor: float = 0.0,
     path: tuple[float, float, float] | None = None,
+    sensed: list[float] | None = None,
 ) -> list[float]:
     """One step's features.
 
@@ -130,7 +194,9 @@ def features(
         2π / the object's symmetry period (0 for a disc), for ``pose``.
     path : (length, ux, uy), optional
         The path-length field at the object (:meth:`dlmkit.field.PathField.at`), for
-        ``geodesic``.
+        ``geodesic`` and the sensing kinds.
+    sensed : list of float, optional
+        :meth:`dlmkit.sensing.MapSensing.features` at the poses, for the sensing kinds.
 
     Examples
     --------
@@ -152,4 +218,4 @@ def features(
         out[1], out[2] = (dxo * ca + dyo * sa) / d_ro, (dyo * ca - dxo * sa) / d_ro
     if d_rg > 0:
         out[4], out[5] = (dxg * ca + dyg * sa) / d_rg, (dyg * ca - dxg * sa) / d_rg
-    return out + OBSERVATIONS[kind].extra(ca, sa, oa, yaw_factor, path)
+    return out + OBSERVATIONS[kind].extra(ca, sa, oa, yaw_factor, path, sensed)

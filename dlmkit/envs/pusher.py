@@ -15,7 +15,7 @@ from gymnasium import spaces
 from ..env_config import EnvConfig
 from ..errors import ConfigError
 from ..maps import WAREHOUSE, Map
-from ..observations import OBSERVATIONS, features, frame_bounds, uses_path
+from ..observations import OBSERVATIONS, features, frame_bounds, sensing_of, uses_path
 from ..rewards import Reward
 from ..sampler import StartSampler
 from ..task import OneMap, Task, TaskSource
@@ -270,6 +270,8 @@ class PusherEnv(gym.Env):
         self.metadata = {**type(self).metadata, "render_fps": max(1, round(1 / cfg.control_period))}
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.path_field = self._path_field()
+        self._sensings: dict[int, tuple[Map, Any]] = {}  # id(map): (map, its MapSensing)
+        self.sensing = self._sensing_of(m)
         self._frame = OBSERVATIONS[cfg.observation].size  # floats per step; 3 steps stacked
         self.observation_space = self._observation_space()
         # the object's yaw enters as (cos, sin) of yaw * 2 pi / its symmetry period
@@ -299,6 +301,24 @@ class PusherEnv(gym.Env):
 
         return PathField.from_dlm(self.dlm)
 
+    def _sensing_of(self, m: Map):
+        """The :class:`~dlmkit.sensing.MapSensing` of map ``m`` where the observation reads
+        one, else None; the last few maps' are kept."""
+        options = sensing_of(self.config.observation)
+        if options is None:
+            return None
+        held = self._sensings.get(id(m))
+        if held is not None and held[0] is m:
+            return held[1]
+        from ..sensing import MapSensing
+
+        field = self.path_field if options.lookahead else None
+        sensing = MapSensing(m, field, options, grid=None if field else self.dlm.grid)
+        if len(self._sensings) >= 16:
+            self._sensings.pop(next(iter(self._sensings)))
+        self._sensings[id(m)] = (m, sensing)
+        return sensing
+
     def _place(self, options: dict[str, Any]) -> Task:
         """The episode's task: from the source, on ``options["map"]`` where given."""
         m = options.pop("map", None)
@@ -319,6 +339,7 @@ class PusherEnv(gym.Env):
         self._dlm = self.tasks.dlm_of(m)
         if self.path_field is not None:
             self.path_field = self.tasks.field_of(m)
+        self.sensing = self._sensing_of(m)
         sym = m.object.symmetry
         self._yaw_factor = 0.0 if sym == 0 else 2 * math.pi / sym
         self._goal = (float(m.goal[0]), float(m.goal[1]))
@@ -374,6 +395,9 @@ class PusherEnv(gym.Env):
             self._goal,
             yaw_factor=self._yaw_factor,
             path=path,
+            sensed=None
+            if self.sensing is None
+            else self.sensing.features((rx, ry, ra), (ox, oy, oa)),
         )
         self._state = new + self._state[: 2 * self._frame]
         self._d_ro, self._d_rg = new[0], new[3]
