@@ -282,10 +282,19 @@ class ManyMaps:
         layer: str | None = None,
         mode: str | None = None,
         robot: bool = True,
+        map_index: int | None = None,
     ) -> Task:
-        """A map drawn uniformly with ``rng``, then a start in ``band`` of it
-        (:meth:`OneMap.draw`)."""
-        i = int(rng.integers(len(self.refs)))
+        """Map ``map_index`` (None: one drawn uniformly with ``rng``), then a start in ``band``
+        of it (:meth:`OneMap.draw`)."""
+        if map_index is None:
+            i = int(rng.integers(len(self.refs)))
+        elif isinstance(map_index, (int, np.integer)) and 0 <= map_index < len(self.refs):
+            i = int(map_index)
+        else:
+            raise ConfigError(
+                f"map_index: {map_index!r} is not one of the run's {len(self.refs)} maps "
+                f"(0 … {len(self.refs) - 1})"
+            )
         self._prefetch()
         return self.source(i).draw(band, rng, layer=layer, mode=mode, robot=robot)
 

@@ -15,6 +15,8 @@ band. Plain Python and NumPy only: no torch, gymnasium or pymunk.
   their recent success (LRN).
 - :class:`ReverseCurriculum`: bins of the path length opened from the goal outward as the
   frontier becomes solvable, with a replay of the bins behind it (REV).
+- :class:`MapLearnability`: (map, bin) tasks of a many-maps run by learnability, with a share
+  of fresh maps (MLRN).
 
 Examples
 --------
@@ -28,6 +30,7 @@ from .adaptive import AdaptiveCurriculum
 from .base import LAYERS, MODES, Band, Curriculum, linear_epsilon
 from .goodstarts import GoodStartsCurriculum
 from .learnability import LearnabilityCurriculum, learnability
+from .map_learnability import MapLearnability
 from .manual import PARTITIONS, FixedBand, ManualCurriculum, NoCurriculum, partition_bounds
 from .presets import LENGTH_CODES, PARTITION_CODES, preset, preset_names
 from .reverse import ReverseCurriculum
@@ -44,6 +47,7 @@ __all__ = [
     "GoodStartsCurriculum",
     "LearnabilityCurriculum",
     "ReverseCurriculum",
+    "MapLearnability",
     "learnability",
     "PARTITIONS",
     "partition_bounds",

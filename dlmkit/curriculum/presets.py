@@ -1,5 +1,5 @@
 """Named curricula: the paper's Table 4 (NC, UU1 … CCD3, PP1, PP2) and dlmkit's own (PP1Q,
-PP2Q, GS, PP1A, PP1QA, LRN, REV).
+PP2Q, GS, PP1A, PP1QA, LRN, REV, MLRN).
 
 Manual names are partition + lengths: U / CV / CC (uniform, convex, concave region partition,
 eq. 12) followed by U1, U2 (uniform lengths), I1–I3 (increasing), D1–D3 (decreasing).
@@ -16,6 +16,7 @@ from .base import Curriculum
 from .goodstarts import GoodStartsCurriculum
 from .learnability import LearnabilityCurriculum
 from .manual import ManualCurriculum, NoCurriculum
+from .map_learnability import MapLearnability
 from .reverse import ReverseCurriculum
 
 __all__ = ["PARTITION_CODES", "LENGTH_CODES", "preset", "preset_names"]
@@ -41,7 +42,7 @@ _N_UNIT = 500
 
 
 #: dlmkit's own presets, after the paper's.
-_OWN = ("PP1Q", "PP2Q", "GS", "PP1A", "PP1QA", "LRN", "REV")
+_OWN = ("PP1Q", "PP2Q", "GS", "PP1A", "PP1QA", "LRN", "REV", "MLRN")
 
 
 def preset_names(*, paper_only: bool = False) -> list[str]:
@@ -67,7 +68,7 @@ def preset(
     ----------
     name : str
         ``NC``, ``UU1`` … ``CCD3``, ``PP1``, ``PP2``, or one of dlmkit's own: ``PP1Q``,
-        ``PP2Q``, ``GS``, ``PP1A``, ``PP1QA``, ``LRN``, ``REV``.
+        ``PP2Q``, ``GS``, ``PP1A``, ``PP1QA``, ``LRN``, ``REV``, ``MLRN``.
     episodes : int, optional
         The training budget; default the paper's: 1000 episodes, 2000 for PP2 and PP2Q. A
         manual schedule shorter than the budget keeps its last band; ADE stops at the budget
@@ -76,7 +77,7 @@ def preset(
         Start and end of every linear ε decay (default 1.0 -> 0.1).
     seed : int or sequence of int, optional
         Seed of the curriculum's own random stream, for the presets that draw (``GS``,
-        ``LRN``, ``REV``); the others are deterministic and take none. None draws fresh
+        ``LRN``, ``REV``, ``MLRN``); the others are deterministic and take none. None draws fresh
         entropy: give one for a run that can be remade (``dlmkit train`` derives it from its
         ``--seed``).
     **overrides
@@ -92,7 +93,8 @@ def preset(
     reachable gate of :class:`AdaptiveCurriculum` (``gate="reachable"``, ratio 0.5). ``LRN``
     is :class:`LearnabilityCurriculum` (10 equal-area bins of the total DLM sampled by
     p(1 - p)), ``REV`` is :class:`ReverseCurriculum` (10 equal-area bins of the DDLM opened from
-    the goal outward).
+    the goal outward). ``MLRN`` is :class:`MapLearnability`: (map, bin) tasks of a
+    many-maps run by p(1 - p), with a share of fresh maps.
 
     Raises
     ------
@@ -137,8 +139,10 @@ def preset(
         return preset(
             key[:-1], episodes=episodes, epsilon=epsilon, **{"gate": "reachable", **overrides}
         )
-    if key in ("LRN", "REV"):
-        kind = LearnabilityCurriculum if key == "LRN" else ReverseCurriculum
+    if key in ("LRN", "REV", "MLRN"):
+        kind = {"LRN": LearnabilityCurriculum, "REV": ReverseCurriculum, "MLRN": MapLearnability}[
+            key
+        ]
         return kind(**{"max_episodes": episodes or _EPISODES, "seed": seed, **common, **overrides})
     for code, partition in PARTITION_CODES.items():
         if isinstance(key, str) and key.startswith(code) and key[len(code) :] in LENGTH_CODES:

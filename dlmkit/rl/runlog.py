@@ -68,6 +68,7 @@ class Episode:
     robot_travel: float = 0.0
     object_travel: float = 0.0
     map: str = ""
+    map_index: int | None = None  # where the curriculum chose the map
     rng: dict | None = None
     seed: int | None = None
     options: dict | None = None

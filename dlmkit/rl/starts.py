@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ConfigError
 from .config import DQNConfig
 
 __all__ = ["PusherTask", "ManyMapsTask", "task_of", "load_task_map", "map_overrides_of", "ROOM"]
@@ -110,10 +111,21 @@ class PusherTask:
 
         return PusherEnv(self.map, config=config.env_config(), tasks=self.source, dlm=self.dlm)
 
+    #: Maps a curriculum may choose from (:meth:`draw`'s ``map_index``).
+    n_maps = 1
+
     def draw(
-        self, band: tuple[float, float], layer: str, mode: str, rng: np.random.Generator
+        self,
+        band: tuple[float, float],
+        layer: str,
+        mode: str,
+        rng: np.random.Generator,
+        map_index: int | None = None,
     ) -> dict[str, Any]:
-        """Reset options with an object pose in ``band`` and a robot pose next to it."""
+        """Reset options with an object pose in ``band`` and a robot pose next to it
+        (``map_index`` None or 0: the one map)."""
+        if map_index not in (None, 0):
+            raise ConfigError(f"map_index: {map_index!r}, but the run has one map (index 0)")
         return self.source.draw(band, rng, layer=layer, mode=mode).options()
 
     def clearance(self, options: dict[str, Any]) -> float:
@@ -159,12 +171,21 @@ class ManyMapsTask(PusherTask):
             m, config=config.env_config(), tasks=self.source, dlm=self.source.dlm_of(m)
         )
 
+    @property
+    def n_maps(self) -> int:  # type: ignore[override]
+        return len(self.source.refs)
+
     def draw(
-        self, band: tuple[float, float], layer: str, mode: str, rng: np.random.Generator
+        self,
+        band: tuple[float, float],
+        layer: str,
+        mode: str,
+        rng: np.random.Generator,
+        map_index: int | None = None,
     ) -> dict[str, Any]:
-        """Reset options: a map drawn uniformly, an object pose in ``band`` of it and a robot
-        pose next to it."""
-        task = self.source.draw(band, rng, layer=layer, mode=mode)
+        """Reset options: map ``map_index`` (None: one drawn uniformly), an object pose in
+        ``band`` of it and a robot pose next to it."""
+        task = self.source.draw(band, rng, layer=layer, mode=mode, map_index=map_index)
         return {**task.options(), "map": task.map}
 
     def _task(self, options: dict[str, Any]):

@@ -263,14 +263,18 @@ class _Run:
     def begin(self, i: int, seed: int | None = None) -> None:
         """Start env i's next episode in the curriculum's band."""
         c, env = self.curriculum, self.envs[i]
+        choose = getattr(c, "next_map", None)  # a curriculum over maps picks the map too
+        map_index = None if choose is None else int(choose(getattr(self.starts, "n_maps", 1)))
         band = tuple(float(b) for b in c.band())
-        options = self.starts.draw(band, c.layer, c.mode, self.start_rng)
+        on = {} if map_index is None else {"map_index": map_index}
+        options = self.starts.draw(band, c.layer, c.mode, self.start_rng, **on)
         ep = Episode(
             band=band,
             stage=int(c.stage),
             difficulty=self.starts.difficulty(options),
             epsilon=epsilon_at(self.config, c, self.stats.episode),
             map=getattr(options.get("map"), "name", ""),
+            map_index=map_index,
             rng=rng_state(env.unwrapped.np_random),
             seed=seed,
             options=options,
@@ -331,7 +335,10 @@ class _Run:
         """Report env i's finished episode to the curriculum; its log row."""
         ep, stats, cfg = self.running[i], self.stats, self.config
         self.running[i] = None
-        self.curriculum.update(ep.success, ep.band)
+        if ep.map_index is None:
+            self.curriculum.update(ep.success, ep.band)
+        else:
+            self.curriculum.update(ep.success, ep.band, map_index=ep.map_index)
         stats.episode += 1
         stats.wall_time = wall_time
         row = episode_row(stats, ep, self.agent.updates, cfg)
