@@ -111,6 +111,11 @@ def _nbytes(dlm: Any) -> int:
     arrays = [getattr(dlm, k) for k in _ARRAYS] + [getattr(cs, k) for k in _CSPACE]
     return sum(a.nbytes for a in arrays)
 
+# np.load parses every array header with ast.literal_eval, which CPython 3.11 cannot run in
+# two threads at once (python/cpython#106905: "AST constructor recursion depth mismatch");
+# the many-maps background maker and the trainer read entries at the same time.
+_READING = threading.Lock()
+
 
 class CacheInfo(NamedTuple):
     """What a cache holds, from :meth:`DlmCache.info`."""
@@ -220,7 +225,7 @@ class DlmCache:
         if path is None or not path.is_file():
             return None
         try:
-            with np.load(path, allow_pickle=False) as z:
+            with _READING, np.load(path, allow_pickle=False) as z:
                 meta = json.loads(str(z["meta"]))
                 if meta.get("key") != key:
                     raise ValueError("another entry's file")
