@@ -12,17 +12,14 @@ a fixed P that the learner cannot reach (a sparse reward) repeats the first stag
 
 from __future__ import annotations
 
-import os
 from collections import deque
 from collections.abc import Mapping
 from typing import Any
 
 from .base import (
-    LAYERS,
-    MODES,
     Band,
+    CurriculumBase,
     check_choice,
-    check_epsilon,
     check_fraction,
     check_int,
     linear_epsilon,
@@ -40,7 +37,7 @@ GATES = ("fixed", "reachable")
 _TOL = 1e-12
 
 
-class AdaptiveCurriculum:
+class AdaptiveCurriculum(CurriculumBase):
     """ADE: stages of ``n_unit`` episodes, each repeated until the recent success rate is high
     enough.
 
@@ -123,15 +120,8 @@ class AdaptiveCurriculum:
         self.n_unit = check_int(n_unit, "n_unit")
         self.n_c = check_int(n_c, "n_c")
         self.regions = check_int(regions, "regions")
-        self.layer = check_choice(layer, LAYERS, "layer")
-        self.mode = check_choice(mode, MODES, "mode")
-        self.epsilon = check_epsilon(epsilon)
-        self.max_episodes = (
-            None if max_episodes is None else check_int(max_episodes, "max_episodes")
-        )
-        self.owner_pid = os.getpid()  # lets a wrapper notice a copy in another process
+        super().__init__(layer, mode, epsilon, max_episodes)
         self._i_ep = 0  # the paper's episode index: rewound by n_unit when a stage repeats
-        self._episode = 0  # every episode recorded
         self._repeats = 0
         self._window: deque[bool] = deque(maxlen=self.n_c)
         self.gate = check_choice(gate, GATES, "gate")
@@ -146,18 +136,8 @@ class AdaptiveCurriculum:
         return min(self._i_ep // self.n_unit, self.regions - 1)
 
     @property
-    def episode(self) -> int:
-        return self._episode
-
-    @property
-    def episodes(self) -> int | None:
-        return self.max_episodes
-
-    @property
     def done(self) -> bool:
-        if self.max_episodes is not None and self._episode >= self.max_episodes:
-            return True
-        return self._i_ep >= self.regions * self.n_unit
+        return super().done or self._i_ep >= self.regions * self.n_unit
 
     def band(self) -> Band:
         n = self.stage

@@ -8,13 +8,14 @@ no torch, gymnasium or pymunk, and no global random state.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
 
 from ..choices import BAND_LAYERS, BAND_MODES
 from ..errors import CheckpointError, ConfigError
 
-__all__ = ["Band", "Curriculum", "LAYERS", "MODES", "linear_epsilon"]
+__all__ = ["Band", "Curriculum", "CurriculumBase", "LAYERS", "MODES", "linear_epsilon"]
 
 #: A difficulty band (low, high): start cells with ``low <= value < high`` (``high = 1`` closed).
 Band = tuple[float, float]
@@ -98,6 +99,55 @@ class Curriculum(Protocol):
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Restore the state saved by :meth:`state_dict` of a curriculum with the same settings."""
         ...
+
+
+class CurriculumBase:
+    """The part of :class:`Curriculum` that dlmkit's curricula share: how the sampler reads the
+    bands, the ends of the ε decay, the training budget, the episode count, and the process that
+    created the curriculum.
+
+    A subclass gives :meth:`band`, :meth:`update` (counting each episode in ``_episode``),
+    ``stage``, ``exploration``, ``config``, ``state_dict`` and ``load_state_dict``, and extends
+    :attr:`done` with its own end, if it has one.
+
+    Parameters
+    ----------
+    layer, mode : str
+        How the sampler reads the bands, one of :data:`LAYERS` and of :data:`MODES`.
+    epsilon : (float, float)
+        Start and end of the ε decay, both in [0, 1].
+    max_episodes : int or None
+        The training budget; None: none.
+    """
+
+    restarts_exploration = False
+
+    def __init__(
+        self, layer: str, mode: str, epsilon: tuple[float, float], max_episodes: int | None
+    ):
+        self.layer = check_choice(layer, LAYERS, "layer")
+        self.mode = check_choice(mode, MODES, "mode")
+        self.epsilon = check_epsilon(epsilon)
+        self.max_episodes = (
+            None if max_episodes is None else check_int(max_episodes, "max_episodes")
+        )
+        self.owner_pid = os.getpid()  # lets a wrapper notice a copy in another process
+        self._episode = 0
+
+    @property
+    def episode(self) -> int:
+        """Episodes recorded so far."""
+        return self._episode
+
+    @property
+    def episodes(self) -> int | None:
+        """The training budget (None: the curriculum ends by its own rule, if any)."""
+        return self.max_episodes
+
+    @property
+    def done(self) -> bool:
+        """The budget is spent."""
+        return self.max_episodes is not None and self._episode >= self.max_episodes
 
 
 def linear_epsilon(k: int, period: int, start: float, end: float) -> float:

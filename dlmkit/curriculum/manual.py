@@ -6,18 +6,15 @@ from __future__ import annotations
 
 import bisect
 import math
-import os
 from collections.abc import Callable, Mapping, Sequence
 from itertools import accumulate
 from typing import Any
 
 from ..errors import ConfigError
 from .base import (
-    LAYERS,
-    MODES,
     Band,
+    CurriculumBase,
     check_choice,
-    check_epsilon,
     check_int,
     linear_epsilon,
     pack_state,
@@ -46,7 +43,7 @@ def partition_bounds(partition: str, regions: int) -> list[float]:
     return [f(n / regions) for n in range(regions + 1)]
 
 
-class ManualCurriculum:
+class ManualCurriculum(CurriculumBase):
     """Stage n runs ``lengths[n]`` episodes in the band [f(n/N), f((n+1)/N)), N = len(lengths).
 
     Parameters
@@ -95,19 +92,13 @@ class ManualCurriculum:
             )
         self.lengths = tuple(check_int(n, f"lengths[{i}]") for i, n in enumerate(lengths))
         self.partition = check_choice(partition, tuple(PARTITIONS), "partition")
-        self.layer = check_choice(layer, LAYERS, "layer")
-        self.mode = check_choice(mode, MODES, "mode")
-        self.epsilon = check_epsilon(epsilon)
         self.epsilon_period = (
             None if epsilon_period is None else check_int(epsilon_period, "epsilon_period")
         )
         self.bounds = tuple(partition_bounds(self.partition, len(self.lengths)))
         self._starts = (0, *accumulate(self.lengths))  # first episode of each stage, then total
-        self._budget = self._starts[-1] if episodes is None else check_int(episodes, "episodes")
-        self.owner_pid = os.getpid()  # lets a wrapper notice a copy in another process
-        self._episode = 0
-
-    restarts_exploration = False
+        budget = self._starts[-1] if episodes is None else check_int(episodes, "episodes")
+        super().__init__(layer, mode, epsilon, budget)
 
     @property
     def total(self) -> int:
@@ -115,20 +106,8 @@ class ManualCurriculum:
         return self._starts[-1]
 
     @property
-    def episodes(self) -> int:
-        return self._budget
-
-    @property
     def stage(self) -> int:
         return min(bisect.bisect_right(self._starts, self._episode) - 1, len(self.lengths) - 1)
-
-    @property
-    def episode(self) -> int:
-        return self._episode
-
-    @property
-    def done(self) -> bool:
-        return self._episode >= self._budget
 
     def band(self) -> Band:
         # After the schedule ends the last band is kept, so that envs still running in a vector
@@ -155,7 +134,7 @@ class ManualCurriculum:
             "mode": self.mode,
             "epsilon": list(self.epsilon),
             "epsilon_period": self.epsilon_period,
-            "episodes": self._budget,
+            "episodes": self.max_episodes,
         }
 
     def state_dict(self) -> dict[str, Any]:
