@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import pickle
 import subprocess
 import sys
 
@@ -353,6 +355,14 @@ def test_loading_state_of_other_settings_fails():
         AdaptiveCurriculum(p_success=0.9).load_state_dict(a.state_dict())
     with pytest.raises(CheckpointError, match="AdaptiveCurriculum"):
         preset("UU1").load_state_dict(a.state_dict())
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_every_preset_names_the_process_that_made_it(name):
+    # the Gymnasium wrapper reads owner_pid to warn of a copy whose updates are lost
+    c = preset(name)
+    assert c.owner_pid == os.getpid()
+    assert pickle.loads(pickle.dumps(c)).owner_pid == os.getpid()  # a copy keeps its maker
 
 
 # ------------------------------------------------------------------------------- import rule

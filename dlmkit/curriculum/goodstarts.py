@@ -11,32 +11,19 @@ difficulty axis, not a schedule: no N_unit, no region count, no episode lengths.
 
 from __future__ import annotations
 
-import math
-import os
-from collections import deque
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from ..errors import ConfigError
-from .base import (
-    LAYERS,
-    MODES,
-    Band,
-    check_choice,
-    check_epsilon,
-    check_fraction,
-    check_int,
-    linear_epsilon,
-    pack_state,
-    unpack_state,
-)
+from .base import Band, check_fraction
+from .binned import BinnedCurriculum, check_min_trials
 
 __all__ = ["GoodStartsCurriculum"]
 
 
-class GoodStartsCurriculum:
+class GoodStartsCurriculum(BinnedCurriculum):
     """Sample difficulty bins whose success rate is neither ≈ 0 nor ≈ 1.
 
     Parameters
@@ -74,8 +61,6 @@ class GoodStartsCurriculum:
     (1, (0.25, 0.5))
     """
 
-    restarts_exploration = False
-
     def __init__(
         self,
         *,
@@ -92,39 +77,20 @@ class GoodStartsCurriculum:
         max_episodes: int | None = None,
         seed: int | Sequence[int] | None = None,
     ):
-        self.bins = check_int(bins, "bins")
+        super().__init__(bins, window, layer, mode, epsilon, epsilon_episodes, max_episodes, seed)
         self.low = check_fraction(low, "low")
         self.high = check_fraction(high, "high")
         if not self.low < self.high:
             raise ConfigError(f"low, high: need low < high, got {low}, {high}")
-        self.window = check_int(window, "window")
-        self.min_trials = check_int(min_trials, "min_trials")
-        if self.min_trials > self.window:
-            raise ConfigError(
-                f"min_trials: {min_trials} exceeds window {window}; the rate would never be trusted"
-            )
+        self.min_trials = check_min_trials(min_trials, self.window)
         self.explore = check_fraction(explore, "explore")
-        self.layer = check_choice(layer, LAYERS, "layer")
-        self.mode = check_choice(mode, MODES, "mode")
-        self.epsilon = check_epsilon(epsilon)
-        self.epsilon_episodes = check_int(epsilon_episodes, "epsilon_episodes")
-        self.max_episodes = (
-            None if max_episodes is None else check_int(max_episodes, "max_episodes")
-        )
-        self.seed = seed
-        self._rng = np.random.default_rng(seed)
-        self._outcomes: list[deque[bool]] = [deque(maxlen=self.window) for _ in range(self.bins)]
-        self.owner_pid = os.getpid()  # lets a wrapper notice a copy in another process
-        self._episode = 0
-        self._last: int | None = None  # bin of the last band handed out
+        self._bin_windows()
 
     # -- what the bins say ------------------------------------------------------------------
 
     def rates(self) -> np.ndarray:
         """ndarray of shape (bins,): windowed success rate per bin, NaN while untrusted."""
-        return np.array(
-            [sum(o) / len(o) if len(o) >= self.min_trials else math.nan for o in self._outcomes]
-        )
+        return self._rates(self.min_trials)
 
     def _mastered(self) -> np.ndarray:
         # NaN >= high is False: an unknown bin is never mastered
@@ -135,15 +101,6 @@ class GoodStartsCurriculum:
         r = self.rates()
         return (r > self.low) & (r < self.high)
 
-    def bin_band(self, b: int) -> Band:
-        return b / self.bins, (b + 1) / self.bins
-
-    def _bin_of(self, band: Band) -> int:
-        b = int(round(band[0] * self.bins))
-        if not (0 <= b < self.bins and math.isclose(band[1], (b + 1) / self.bins, abs_tol=1e-9)):
-            raise ConfigError(f"band: {band} is not one of the {self.bins} bins of this curriculum")
-        return b
-
     # -- protocol ---------------------------------------------------------------------------
 
     @property
@@ -153,18 +110,8 @@ class GoodStartsCurriculum:
         return int(np.argmin(m)) if not m.all() else self.bins
 
     @property
-    def episode(self) -> int:
-        return self._episode
-
-    @property
-    def episodes(self) -> int | None:
-        return self.max_episodes
-
-    @property
     def done(self) -> bool:
-        if self.max_episodes is not None and self._episode >= self.max_episodes:
-            return True
-        return bool(self._mastered().all())
+        return super().done or bool(self._mastered().all())
 
     def band(self) -> Band:
         candidates = np.flatnonzero(self.good())
@@ -180,22 +127,6 @@ class GoodStartsCurriculum:
         self._last = b
         return self.bin_band(b)
 
-    def update(self, success: bool, band: Band | None = None) -> None:
-        if band is None:
-            if self._last is None:
-                raise ConfigError(
-                    "update: no band was handed out yet; call band() first or "
-                    "pass the episode's band"
-                )
-            b = self._last
-        else:
-            b = self._bin_of(band)
-        self._outcomes[b].append(bool(success))
-        self._episode += 1
-
-    def exploration(self) -> float:
-        return linear_epsilon(self._episode, self.epsilon_episodes, *self.epsilon)
-
     # -- state ------------------------------------------------------------------------------
 
     def config(self) -> dict[str, Any]:
@@ -206,35 +137,15 @@ class GoodStartsCurriculum:
             "window": self.window,
             "min_trials": self.min_trials,
             "explore": self.explore,
-            "layer": self.layer,
-            "mode": self.mode,
-            "epsilon": list(self.epsilon),
-            "epsilon_episodes": self.epsilon_episodes,
-            "max_episodes": self.max_episodes,
+            **super().config(),
         }
 
     def state_dict(self) -> dict[str, Any]:
-        return pack_state(
-            type(self).__name__,
-            self.config(),
-            episode=self._episode,
-            last=self._last,
-            outcomes=[[int(s) for s in o] for o in self._outcomes],
-            rng=self._rng.bit_generator.state,
-        )
+        return self._pack(outcomes=self._saved_windows())
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        s = unpack_state(state, type(self).__name__, self.config())
-        self._episode = int(s["episode"])
-        self._last = None if s["last"] is None else int(s["last"])
-        self._outcomes = [deque((bool(v) for v in o), maxlen=self.window) for o in s["outcomes"]]
-        if len(self._outcomes) != self.bins:
-            raise ConfigError(
-                f"curriculum state: {len(self._outcomes)} bins saved, {self.bins} expected"
-            )
-        rng = np.random.default_rng()
-        rng.bit_generator.state = dict(s["rng"])
-        self._rng = rng
+        s = self._unpack(state)
+        self._resume(s, self._loaded_bin_windows(s["outcomes"]))
 
     def __repr__(self) -> str:
         return f"GoodStartsCurriculum(bins={self.bins}, stage={self.stage}, episode={self.episode})"

@@ -17,26 +17,14 @@ from __future__ import annotations
 
 import json
 import math
-import os
-from collections import deque
 from collections.abc import Hashable, Mapping
 from typing import Any
 
 import numpy as np
 
-from ..errors import CheckpointError, ConfigError
-from .base import (
-    LAYERS,
-    MODES,
-    Band,
-    check_choice,
-    check_epsilon,
-    check_fraction,
-    check_int,
-    linear_epsilon,
-    pack_state,
-    unpack_state,
-)
+from ..errors import ConfigError
+from .base import Band, check_fraction
+from .binned import BinnedCurriculum, decode_key, encode_key
 
 __all__ = ["LearnabilityCurriculum", "learnability"]
 
@@ -67,17 +55,7 @@ def learnability(successes: Any, trials: Any, prior: tuple[float, float] = (1.0,
     return p * (1.0 - p)
 
 
-def _encode(key: Any) -> Any:
-    """A task key as JSON data: tuples become lists (at every depth)."""
-    return [_encode(k) for k in key] if isinstance(key, tuple) else key
-
-
-def _decode(data: Any) -> Any:
-    """The inverse of :func:`_encode` after a JSON round trip."""
-    return tuple(_decode(d) for d in data) if isinstance(data, list) else data
-
-
-class LearnabilityCurriculum:
+class LearnabilityCurriculum(BinnedCurriculum):
     """Draw each episode's task (a bin of a DLM layer) with probability ∝ p(1 - p).
 
     Each draw is uniform over the tasks with probability ``explore``, else in proportion to the
@@ -123,8 +101,6 @@ class LearnabilityCurriculum:
     (0.5, 1.0)
     """
 
-    restarts_exploration = False
-
     def __init__(
         self,
         *,
@@ -139,32 +115,18 @@ class LearnabilityCurriculum:
         max_episodes: int | None = None,
         seed: int | None = None,
     ):
-        self.bins = check_int(bins, "bins")
-        self.window = check_int(window, "window")
+        super().__init__(bins, window, layer, mode, epsilon, epsilon_episodes, max_episodes, seed)
         self.prior = _check_prior(prior)
         self.explore = check_fraction(explore, "explore")
-        self.layer = check_choice(layer, LAYERS, "layer")
-        self.mode = check_choice(mode, MODES, "mode")
-        self.epsilon = check_epsilon(epsilon)
-        self.epsilon_episodes = check_int(epsilon_episodes, "epsilon_episodes")
-        self.max_episodes = (
-            None if max_episodes is None else check_int(max_episodes, "max_episodes")
-        )
-        self.seed = seed
-        self._rng = np.random.default_rng(seed)
-        self._tasks: dict[Hashable, deque[bool]] = {}
         for b in range(self.bins):
             self.add_task(b)
-        self._pid = os.getpid()  # lets a wrapper notice a copy in another process
-        self._episode = 0
-        self._last: Hashable | None = None  # task of the last band handed out
 
     # -- the task space ---------------------------------------------------------------------
 
     @property
     def tasks(self) -> list[Hashable]:
         """The task keys, in the order they were added."""
-        return list(self._tasks)
+        return list(self._windows)
 
     def add_task(self, key: Hashable) -> None:
         """Add a task with no outcomes yet (its weight is the prior's).
@@ -180,15 +142,9 @@ class LearnabilityCurriculum:
                 f"task key {key!r}: use ints, strings or tuples of them (the curriculum state is "
                 "saved as JSON)"
             )
-        if key in self._tasks:
+        if key in self._windows:
             raise ConfigError(f"task key {key!r}: already a task of this curriculum")
-        self._tasks[key] = deque(maxlen=self.window)
-
-    def counts(self) -> tuple[np.ndarray, np.ndarray]:
-        """Successes and trials in each task's window, ndarrays of shape (K,), task order."""
-        s = np.array([sum(o) for o in self._tasks.values()], float)
-        n = np.array([len(o) for o in self._tasks.values()], float)
-        return s, n
+        self._windows[key] = self._new_window()
 
     def success_estimates(self) -> np.ndarray:
         """ndarray of shape (K,): each task's p = (s + a) / (n + a + b)."""
@@ -207,7 +163,7 @@ class LearnabilityCurriculum:
 
     def sample_task(self) -> Hashable:
         """Draw a task key (one uniform number from the curriculum's generator)."""
-        if not self._tasks:
+        if not self._windows:
             raise ConfigError("sample_task: the curriculum has no tasks; add_task() first")
         cdf = np.cumsum(self.probabilities())
         k = int(np.searchsorted(cdf, self._rng.random() * cdf[-1], side="right"))
@@ -215,23 +171,9 @@ class LearnabilityCurriculum:
 
     def record(self, key: Hashable, success: bool) -> None:
         """Record an episode's outcome for task ``key``."""
-        if key not in self._tasks:
+        if key not in self._windows:
             raise ConfigError(f"record: {key!r} is not a task of this curriculum; add_task() it")
-        self._tasks[key].append(bool(success))
-        self._episode += 1
-
-    # -- bins of a layer --------------------------------------------------------------------
-
-    def band_of(self, key: Hashable) -> Band:
-        """The band [b / bins, (b + 1) / bins) of bin ``key``."""
-        return key / self.bins, (key + 1) / self.bins
-
-    def key_of(self, band: Band) -> Hashable:
-        """The bin whose band is ``band``."""
-        b = int(round(band[0] * self.bins))
-        if not (0 <= b < self.bins and math.isclose(band[1], (b + 1) / self.bins, abs_tol=1e-9)):
-            raise ConfigError(f"band: {band} is not one of the {self.bins} bins of this curriculum")
-        return b
+        self._record(key, success)
 
     # -- protocol ---------------------------------------------------------------------------
 
@@ -240,36 +182,12 @@ class LearnabilityCurriculum:
         """The position of the most learnable task (the first of equals)."""
         return int(np.argmax(self.weights()))
 
-    @property
-    def episode(self) -> int:
-        return self._episode
-
-    @property
-    def episodes(self) -> int | None:
-        return self.max_episodes
-
-    @property
-    def done(self) -> bool:
-        return self.max_episodes is not None and self._episode >= self.max_episodes
-
     def band(self) -> Band:
         self._last = self.sample_task()
         return self.band_of(self._last)
 
     def update(self, success: bool, band: Band | None = None) -> None:
-        if band is None:
-            if self._last is None:
-                raise ConfigError(
-                    "update: no band was handed out yet; call band() first or "
-                    "pass the episode's band"
-                )
-            key = self._last
-        else:
-            key = self.key_of(band)
-        self.record(key, success)
-
-    def exploration(self) -> float:
-        return linear_epsilon(self._episode, self.epsilon_episodes, *self.epsilon)
+        self.record(self._key(band), success)  # through record(), which a subclass may extend
 
     # -- state ------------------------------------------------------------------------------
 
@@ -279,42 +197,21 @@ class LearnabilityCurriculum:
             "window": self.window,
             "prior": list(self.prior),
             "explore": self.explore,
-            "layer": self.layer,
-            "mode": self.mode,
-            "epsilon": list(self.epsilon),
-            "epsilon_episodes": self.epsilon_episodes,
-            "max_episodes": self.max_episodes,
+            **super().config(),
         }
 
     def state_dict(self) -> dict[str, Any]:
-        return pack_state(
-            type(self).__name__,
-            self.config(),
-            episode=self._episode,
-            last=_encode(self._last),
-            tasks=[[_encode(k), [int(s) for s in o]] for k, o in self._tasks.items()],
-            rng=self._rng.bit_generator.state,
-        )
+        saved = zip(self._windows, self._saved_windows(), strict=True)
+        return self._pack(tasks=[[encode_key(k), o] for k, o in saved])
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        s = unpack_state(state, type(self).__name__, self.config())
-        tasks: dict[Hashable, deque[bool]] = {}
-        for key, outcomes in s["tasks"]:
-            if len(outcomes) > self.window:
-                raise CheckpointError(
-                    f"curriculum state: task {key!r} holds {len(outcomes)} outcomes, "
-                    f"more than the window of {self.window}"
-                )
-            tasks[_decode(key)] = deque((bool(v) for v in outcomes), maxlen=self.window)
-        rng = np.random.default_rng()
-        rng.bit_generator.state = dict(s["rng"])
-        self._tasks, self._rng = tasks, rng
-        self._episode = int(s["episode"])
-        self._last = _decode(s["last"])
+        s = self._unpack(state)
+        windows = {decode_key(k): self._loaded_window(f"task {k!r}", o) for k, o in s["tasks"]}
+        self._resume(s, windows)
 
     def __repr__(self) -> str:
         return (
-            f"{type(self).__name__}(bins={self.bins}, tasks={len(self._tasks)}, "
+            f"{type(self).__name__}(bins={self.bins}, tasks={len(self._windows)}, "
             f"episode={self.episode})"
         )
 
@@ -324,7 +221,7 @@ def _json_key(key: Any) -> bool:
     if not isinstance(key, Hashable):
         return False
     try:
-        back = _decode(json.loads(json.dumps(_encode(key))))
+        back = decode_key(json.loads(json.dumps(encode_key(key))))
     except (TypeError, ValueError):
         return False
     return type(back) is type(key) and back == key

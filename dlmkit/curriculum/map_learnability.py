@@ -65,13 +65,13 @@ class MapLearnability(LearnabilityCurriculum):
         super().__init__(bins=bins, window=window, explore=explore, **kwargs)
         self.fresh = check_fraction(fresh, "fresh")
         self.capacity = check_int(capacity, "capacity")
-        self._tasks.clear()  # the buffer fills with the (map, bin) tasks tried
+        self._windows.clear()  # the buffer fills with the (map, bin) tasks tried
         self._chosen: tuple[int, int] | None = None  # by next_map(), for band()
 
     def next_map(self, n_maps: int) -> int:
         """Choose the next episode's task; its map index in ``0 … n_maps - 1``."""
         n = check_int(n_maps, "n_maps")
-        if not self._tasks or self._rng.random() < self.fresh:
+        if not self._windows or self._rng.random() < self.fresh:
             key = (int(self._rng.integers(n)), int(self._rng.integers(self.bins)))
         else:
             key = self.sample_task()  # type: ignore[assignment]
@@ -80,25 +80,25 @@ class MapLearnability(LearnabilityCurriculum):
                 f"next_map: the curriculum holds map {key[0]}, but the run has {n} maps; "
                 "resume it with the maps it was trained on"
             )
-        if key not in self._tasks:
+        if key not in self._windows:
             self.add_task(key)
             self._evict()
         self._chosen = key
         return key[0]
 
     def _evict(self) -> None:
-        while len(self._tasks) > self.capacity:
+        while len(self._windows) > self.capacity:
             w = self.weights()
             drop = self.tasks[int(np.argmin(w))]  # argmin: the first (oldest) of equals
-            del self._tasks[drop]
+            del self._windows[drop]
 
     def band_of(self, key: Hashable) -> Band:
-        return super().band_of(key[1])  # type: ignore[index]
+        return self.bin_band(key[1])  # type: ignore[index]
 
     @property
     def stage(self) -> int:
         """The bin of the most learnable task (0 before any)."""
-        return int(self.tasks[int(np.argmax(self.weights()))][1]) if self._tasks else 0
+        return int(self.tasks[int(np.argmax(self.weights()))][1]) if self._windows else 0
 
     def band(self) -> Band:
         """The band of the task :meth:`next_map` chose (map 0 of one when it was not
@@ -117,9 +117,9 @@ class MapLearnability(LearnabilityCurriculum):
                 "pass the episode's band and map_index"
             )
         last = self._last or (0, 0)
-        b = last[1] if band is None else LearnabilityCurriculum.key_of(self, band)
+        b = last[1] if band is None else self.key_of(band)
         key = (last[0] if map_index is None else int(map_index), b)
-        if key not in self._tasks:  # dropped from the buffer meanwhile: it comes back
+        if key not in self._windows:  # dropped from the buffer meanwhile: it comes back
             self.add_task(key)
         self.record(key, success)
         self._evict()

@@ -13,32 +13,19 @@ with a uniform share, this one never draws beyond its frontier.
 
 from __future__ import annotations
 
-import math
-import os
-from collections import deque
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from ..errors import CheckpointError, ConfigError
-from .base import (
-    LAYERS,
-    MODES,
-    Band,
-    check_choice,
-    check_epsilon,
-    check_fraction,
-    check_int,
-    linear_epsilon,
-    pack_state,
-    unpack_state,
-)
+from .base import Band, check_fraction
+from .binned import BinnedCurriculum, check_min_trials
 
 __all__ = ["ReverseCurriculum"]
 
 
-class ReverseCurriculum:
+class ReverseCurriculum(BinnedCurriculum):
     """Train on the open bins nearest the goal; open the next bin out once the frontier is
     solvable.
 
@@ -85,8 +72,6 @@ class ReverseCurriculum:
     (1, [0, 1])
     """
 
-    restarts_exploration = False
-
     def __init__(
         self,
         *,
@@ -103,40 +88,21 @@ class ReverseCurriculum:
         max_episodes: int | None = None,
         seed: int | None = None,
     ):
-        self.bins = check_int(bins, "bins")
+        super().__init__(bins, window, layer, mode, epsilon, epsilon_episodes, max_episodes, seed)
         self.r_min = check_fraction(r_min, "r_min")
         self.r_max = check_fraction(r_max, "r_max")
         if not self.r_min < self.r_max:
             raise ConfigError(f"r_min, r_max: need r_min < r_max, got {r_min}, {r_max}")
-        self.window = check_int(window, "window")
-        self.min_trials = check_int(min_trials, "min_trials")
-        if self.min_trials > self.window:
-            raise ConfigError(
-                f"min_trials: {min_trials} exceeds window {window}; the rate would never be trusted"
-            )
+        self.min_trials = check_min_trials(min_trials, self.window)
         self.replay = check_fraction(replay, "replay")
-        self.layer = check_choice(layer, LAYERS, "layer")
-        self.mode = check_choice(mode, MODES, "mode")
-        self.epsilon = check_epsilon(epsilon)
-        self.epsilon_episodes = check_int(epsilon_episodes, "epsilon_episodes")
-        self.max_episodes = (
-            None if max_episodes is None else check_int(max_episodes, "max_episodes")
-        )
-        self.seed = seed
-        self._rng = np.random.default_rng(seed)
-        self._outcomes: list[deque[bool]] = [deque(maxlen=self.window) for _ in range(self.bins)]
+        self._bin_windows()
         self._frontier = 0
-        self._pid = os.getpid()  # lets a wrapper notice a copy in another process
-        self._episode = 0
-        self._last: int | None = None  # bin of the last band handed out
 
     # -- what the bins say ------------------------------------------------------------------
 
     def rates(self) -> np.ndarray:
         """ndarray of shape (bins,): windowed success rate per bin, NaN while untrusted."""
-        return np.array(
-            [sum(o) / len(o) if len(o) >= self.min_trials else math.nan for o in self._outcomes]
-        )
+        return self._rates(self.min_trials)
 
     def open_bins(self) -> list[int]:
         """The bins training may draw from: 0 … frontier."""
@@ -146,15 +112,6 @@ class ReverseCurriculum:
         # NaN >= r_max is False: an untried bin is never mastered
         return self.rates() >= self.r_max
 
-    def bin_band(self, b: int) -> Band:
-        return b / self.bins, (b + 1) / self.bins
-
-    def _bin_of(self, band: Band) -> int:
-        b = int(round(band[0] * self.bins))
-        if not (0 <= b < self.bins and math.isclose(band[1], (b + 1) / self.bins, abs_tol=1e-9)):
-            raise ConfigError(f"band: {band} is not one of the {self.bins} bins of this curriculum")
-        return b
-
     # -- protocol ---------------------------------------------------------------------------
 
     @property
@@ -163,18 +120,8 @@ class ReverseCurriculum:
         return self._frontier
 
     @property
-    def episode(self) -> int:
-        return self._episode
-
-    @property
-    def episodes(self) -> int | None:
-        return self.max_episodes
-
-    @property
     def done(self) -> bool:
-        if self.max_episodes is not None and self._episode >= self.max_episodes:
-            return True
-        return bool(self._mastered().all())
+        return super().done or bool(self._mastered().all())
 
     def band(self) -> Band:
         f = self._frontier
@@ -190,28 +137,16 @@ class ReverseCurriculum:
         return self.bin_band(b)
 
     def update(self, success: bool, band: Band | None = None) -> None:
-        if band is None:
-            if self._last is None:
-                raise ConfigError(
-                    "update: no band was handed out yet; call band() first or "
-                    "pass the episode's band"
-                )
-            b = self._last
-        else:
-            b = self._bin_of(band)
+        b = self._key(band)
         if b > self._frontier:
             raise ConfigError(
                 f"update: bin {b} {self.bin_band(b)} is beyond the frontier (bin "
                 f"{self._frontier}); report only episodes started in bands this curriculum gave"
             )
-        self._outcomes[b].append(bool(success))
-        self._episode += 1
+        self._record(b, success)
         rate = self.rates()[self._frontier]
         if self._frontier < self.bins - 1 and rate >= self.r_min:  # NaN: not yet trusted
             self._frontier += 1
-
-    def exploration(self) -> float:
-        return linear_epsilon(self._episode, self.epsilon_episodes, *self.epsilon)
 
     # -- state ------------------------------------------------------------------------------
 
@@ -223,38 +158,22 @@ class ReverseCurriculum:
             "window": self.window,
             "min_trials": self.min_trials,
             "replay": self.replay,
-            "layer": self.layer,
-            "mode": self.mode,
-            "epsilon": list(self.epsilon),
-            "epsilon_episodes": self.epsilon_episodes,
-            "max_episodes": self.max_episodes,
+            **super().config(),
         }
 
     def state_dict(self) -> dict[str, Any]:
-        return pack_state(
-            type(self).__name__,
-            self.config(),
-            episode=self._episode,
-            frontier=self._frontier,
-            last=self._last,
-            outcomes=[[int(s) for s in o] for o in self._outcomes],
-            rng=self._rng.bit_generator.state,
-        )
+        return self._pack(frontier=self._frontier, outcomes=self._saved_windows())
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
-        s = unpack_state(state, type(self).__name__, self.config())
-        outcomes = [deque((bool(v) for v in o), maxlen=self.window) for o in s["outcomes"]]
+        s = self._unpack(state)
+        windows = self._loaded_bin_windows(s["outcomes"])
         frontier = int(s["frontier"])
-        if len(outcomes) != self.bins or not 0 <= frontier < self.bins:
+        if not 0 <= frontier < self.bins:
             raise CheckpointError(
-                f"curriculum state: {len(outcomes)} bins and frontier {frontier} saved, "
-                f"{self.bins} bins expected"
+                f"curriculum state: frontier {frontier} saved, outside the {self.bins} bins"
             )
-        rng = np.random.default_rng()
-        rng.bit_generator.state = dict(s["rng"])
-        self._outcomes, self._frontier, self._rng = outcomes, frontier, rng
-        self._episode = int(s["episode"])
-        self._last = None if s["last"] is None else int(s["last"])
+        self._resume(s, windows)
+        self._frontier = frontier
 
     def __repr__(self) -> str:
         return (
