@@ -30,8 +30,8 @@ from .adaptive import AdaptiveCurriculum
 from .base import LAYERS, MODES, Band, Curriculum, linear_epsilon
 from .goodstarts import GoodStartsCurriculum
 from .learnability import LearnabilityCurriculum, learnability
-from .map_learnability import MapLearnability
 from .manual import PARTITIONS, FixedBand, ManualCurriculum, NoCurriculum, partition_bounds
+from .map_learnability import MapLearnability
 from .presets import LENGTH_CODES, PARTITION_CODES, preset, preset_names
 from .reverse import ReverseCurriculum
 
