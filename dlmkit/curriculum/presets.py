@@ -13,6 +13,7 @@ from typing import Any
 from ..errors import ConfigError
 from .adaptive import AdaptiveCurriculum
 from .base import Curriculum
+from .binned import BinnedCurriculum
 from .goodstarts import GoodStartsCurriculum
 from .learnability import LearnabilityCurriculum
 from .manual import ManualCurriculum, NoCurriculum
@@ -43,6 +44,14 @@ _N_UNIT = 500
 
 #: dlmkit's own presets, after the paper's.
 _OWN = ("PP1Q", "PP2Q", "GS", "PP1A", "PP1QA", "LRN", "REV", "MLRN")
+
+#: dlmkit's presets that are a curriculum at its defaults, seeded, with the paper's budget.
+_SEEDED: dict[str, type[BinnedCurriculum]] = {
+    "GS": GoodStartsCurriculum,
+    "LRN": LearnabilityCurriculum,
+    "REV": ReverseCurriculum,
+    "MLRN": MapLearnability,
+}
 
 
 def preset_names(*, paper_only: bool = False) -> list[str]:
@@ -131,19 +140,14 @@ def preset(
                 **overrides,
             }
         )
-    if key == "GS":
-        return GoodStartsCurriculum(
-            **{"max_episodes": episodes or _EPISODES, "seed": seed, **common, **overrides}
-        )
     if key in ("PP1A", "PP1QA"):
         return preset(
             key[:-1], episodes=episodes, epsilon=epsilon, **{"gate": "reachable", **overrides}
         )
-    if key in ("LRN", "REV", "MLRN"):
-        kind = {"LRN": LearnabilityCurriculum, "REV": ReverseCurriculum, "MLRN": MapLearnability}[
-            key
-        ]
-        return kind(**{"max_episodes": episodes or _EPISODES, "seed": seed, **common, **overrides})
+    if isinstance(key, str) and key in _SEEDED:
+        return _SEEDED[key](
+            **{"max_episodes": episodes or _EPISODES, "seed": seed, **common, **overrides}
+        )
     for code, partition in PARTITION_CODES.items():
         if isinstance(key, str) and key.startswith(code) and key[len(code) :] in LENGTH_CODES:
             return ManualCurriculum(
