@@ -16,6 +16,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .field import PathField
+from .sensing_options import check_distances
 
 __all__ = ["Lookahead", "check_distances"]
 
@@ -127,28 +128,3 @@ def _midpoint_step(cv2, layers, cols, rows, h: float, res: float, end: tuple[flo
     there = length <= h  # the path length is never shorter than the straight line
     move = h / res
     return np.where(there, end[0], cols + move * ux), np.where(there, end[1], rows - move * uy)
-
-
-def check_distances(d, empty: bool = False) -> tuple[float, ...]:
-    """``d`` as a tuple of increasing positive distances (m).
-
-    Raises
-    ------
-    ConfigError
-        If it is not one (or is empty, unless ``empty``).
-    """
-    try:
-        out = tuple(float(v) for v in d)
-    except (TypeError, ValueError):
-        out = ()
-        ok = False
-    else:
-        ok = all(math.isfinite(v) and v > 0 for v in out) and all(
-            a < b for a, b in zip(out, out[1:], strict=False)
-        )
-    if not ok or (not out and not empty):
-        raise ConfigError(
-            f"sensing: lookahead must be increasing positive distances in metres, got {d!r}; "
-            "try (0.5, 1.5)"
-        )
-    return out

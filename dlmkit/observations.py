@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-from .sensing import SensingOptions
+from .sensing_options import SensingOptions
 
 __all__ = [
     "Observation",

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -36,9 +35,10 @@ from .cspace import rasterise
 from .errors import ConfigError
 from .field import PathField
 from .grid import Grid
-from .lookahead import Lookahead, check_distances
+from .lookahead import Lookahead
 from .maps import Footprint, Map
 from .raster import blocked_on
+from .sensing_options import SensingOptions, _check_range, _check_rays
 
 __all__ = [
     "blocked_cells",
@@ -246,62 +246,6 @@ class RangeSensor:
         return out
 
 
-@dataclass(frozen=True)
-class SensingOptions:
-    """What :class:`MapSensing` reads; its feature count and bounds depend on nothing else.
-
-    Attributes
-    ----------
-    object_rays, robot_rays : int
-        Range rays round the object and the robot (0: none).
-    max_range : float
-        Gap (m) that reads 1.
-    lookahead : tuple of float
-        Distances (m) ahead along the object's route whose directions are read (empty: none).
-    """
-
-    object_rays: int = 8
-    robot_rays: int = 8
-    max_range: float = 1.5
-    lookahead: tuple[float, ...] = (0.5, 1.5)
-
-    def __post_init__(self):
-        _check_rays(self.object_rays, "object_rays")
-        _check_rays(self.robot_rays, "robot_rays")
-        _check_range(self.max_range)
-        object.__setattr__(self, "lookahead", check_distances(self.lookahead, empty=True))
-
-    @property
-    def size(self) -> int:
-        """Number of features."""
-        return self.object_rays + self.robot_rays + 2 * len(self.lookahead)
-
-    def names(self) -> list[str]:
-        """One name per feature, in order.
-
-        Examples
-        --------
-        >>> SensingOptions(object_rays=2, robot_rays=0, lookahead=(0.5,)).names()
-        ['object_gap_0', 'object_gap_1', 'ahead_0.5_cos', 'ahead_0.5_sin']
-        """
-        out = [f"object_gap_{k}" for k in range(self.object_rays)]
-        out += [f"robot_gap_{k}" for k in range(self.robot_rays)]
-        for d in self.lookahead:
-            out += [f"ahead_{d:g}_cos", f"ahead_{d:g}_sin"]
-        return out
-
-    def bounds(self) -> tuple[list[float], list[float]]:
-        """(low, high) of each feature, for a ``Box`` space.
-
-        Examples
-        --------
-        >>> SensingOptions(object_rays=1, robot_rays=1, lookahead=(1.0,)).bounds()
-        ([0.0, 0.0, -1.0, -1.0], [1.0, 1.0, 1.0, 1.0])
-        """
-        rays = self.object_rays + self.robot_rays
-        return [0.0] * rays + [-1.0] * (2 * len(self.lookahead)), [1.0] * self.size
-
-
 class MapSensing:
     """A map's precomputed sensing data and the features it gives at a pose state.
 
@@ -374,13 +318,3 @@ class MapSensing:
         if self.lookahead is not None:
             out += self.lookahead.direction_list(obj[0], obj[1], heading)
         return out
-
-
-def _check_rays(n, name: str, least: int = 0) -> None:
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < least:
-        raise ConfigError(f"sensing: {name} must be an integer >= {least}, got {n!r}; try 8")
-
-
-def _check_range(r) -> None:
-    if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and r > 0):
-        raise ConfigError(f"sensing: max_range must be a positive number of metres, got {r!r}")
