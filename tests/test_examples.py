@@ -46,3 +46,20 @@ def test_ros_map_goes_from_a_map_server_map_to_images_starts_and_episodes(tmp_pa
         assert (tmp_path / f"depot{suffix}").stat().st_size > 0
     rows = (tmp_path / "depot_starts.csv").read_text().splitlines()
     assert rows[0] == "x,y,yaw" and len(rows) == 21
+
+
+def test_syllabus_learnability_picks_the_map_and_band_of_each_episode():
+    pytest.importorskip("syllabus")
+    pytest.importorskip("torch")
+    r = run("syllabus_curriculum.py")
+    assert r.returncode == 0, r.stderr
+    assert "on 4 maps x 3 bands = 12 tasks" in r.stdout
+    episodes = [line for line in r.stdout.splitlines() if line.startswith("episode ")]
+    assert len(episodes) == 6 and all("rooms-s1-000" in line for line in episodes)
+    # Syllabus's own rollouts: one before training, then one every 3 episodes
+    assert "evaluations: 3 (36 test episodes" in r.stdout
+    assert int(r.stdout.split("DQN updates: ")[1].split()[0]) > 0  # the learner learned
+    table = r.stdout.split("success  probability\n")[1].splitlines()
+    assert len(table) == 12 and len({row[:13] for row in table}) == 4
+    probabilities = [float(row.split()[-1]) for row in table]
+    assert abs(sum(probabilities) - 1) < 0.01 and max(probabilities) > 1 / 12
