@@ -96,12 +96,13 @@ def test_the_preset_takes_the_budget_and_seed():
     assert draws != [other.next_map(1000) for _ in range(5)]
 
 
-def test_on_the_real_trainer_it_chooses_each_episodes_map_and_resumes_exactly(tmp_path, monkeypatch):
+def test_on_the_real_trainer_it_chooses_each_episodes_map_and_resumes_exactly(
+    tmp_path, monkeypatch
+):
     pytest.importorskip("torch")
     pytest.importorskip("pymunk")
-    from tests.test_many_maps import A, config, rows
-
     from dlmkit.rl.trainer import train
+    from tests.test_many_maps import A, config, rows
 
     monkeypatch.setenv("DLMKIT_CACHE", str(tmp_path / "cache"))
     folder = tmp_path / "maps"

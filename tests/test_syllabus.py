@@ -35,7 +35,7 @@ from dlmkit.envs.syllabus import (  # noqa: E402
 from dlmkit.errors import ConfigError  # noqa: E402
 from dlmkit.rl.settings import setting  # noqa: E402
 from dlmkit.rl.starts import ManyMapsTask  # noqa: E402
-from dlmkit.rl.syllabus import CurriculumMaps, SyllabusCurriculum  # noqa: E402
+from dlmkit.rl.syllabus import SyllabusCurriculum  # noqa: E402
 from dlmkit.rl.trainer import train  # noqa: E402
 
 MAP = """version: 1
@@ -213,12 +213,12 @@ def test_band_and_next_map_read_one_task_from_a_stream_of_its_own():
         else:
             band, m = c.band(), c.next_map()
         pairs.append((m, tasks.band_index(band)))
-        c.update(k % 3 == 0, band, map=m)
+        c.update(k % 3 == 0, band, map_index=m)
     assert np.array_equal(np.random.get_state()[1], before)  # NumPy's global stream untouched
     for m, b in pairs:  # same seed, same tasks, whatever else drew meanwhile
         np.random.random(3)
         assert (other.next_map(), other.tasks.band_index(other.band())) == (m, b)
-        other.update(False, tasks.band(b), map=m)
+        other.update(False, tasks.band(b), map_index=m)
     outcomes = c.curriculum.evaluator
     assert sum(len(o) for o in outcomes.state()) == 6 and c.episode == 6
     m, b = pairs[0]
@@ -275,7 +275,7 @@ def test_the_trainer_plays_the_maps_and_bands_syllabus_picks_and_resumes(maps, t
             config(maps, episodes=6),
             out,
             curriculum=c,
-            starts=CurriculumMaps(task, c),
+            starts=task,
             env_factory=task.env_factory,
         )
     with open(out / "log.csv", newline="") as fh:
@@ -298,7 +298,7 @@ def test_the_trainer_plays_the_maps_and_bands_syllabus_picks_and_resumes(maps, t
         resume=True,
         episodes=8,
         curriculum=resumed,
-        starts=CurriculumMaps(task, resumed),
+        starts=task,
         env_factory=task.env_factory,
     )
     assert resumed.episode == 8

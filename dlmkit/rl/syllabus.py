@@ -3,12 +3,12 @@ curriculum, for dlmkit's trainer: its tasks are the (map, band) tasks of
 :mod:`dlmkit.envs.syllabus`.
 
 :class:`SyllabusCurriculum` follows dlmkit's curriculum protocol (``band()`` / ``update()``) and
-also says which map the next episode plays (``next_map()``); :class:`CurriculumMaps` gives the
-trainer starts on that map. With Syllabus's Learnability measured on the training episodes::
+also says which map the next episode plays (``next_map()``), which the trainer asks before
+each episode. With Syllabus's Learnability measured on the training episodes::
 
     from dlmkit.envs.syllabus import Learnability, MapBands, TrainingOutcomes
     from dlmkit.rl.starts import ManyMapsTask
-    from dlmkit.rl.syllabus import CurriculumMaps, SyllabusCurriculum
+    from dlmkit.rl.syllabus import SyllabusCurriculum
     from dlmkit.rl.trainer import train
 
     task = ManyMapsTask(config)                      # config.maps, e.g. ("rooms:4@1",)
@@ -17,8 +17,7 @@ trainer starts on that map. With Syllabus's Learnability measured on the trainin
     learn = Learnability(TrainingOutcomes(space), space, sampling="topk", topk=5,
                          learnable_prob=0.8, eval_interval=20)
     curriculum = SyllabusCurriculum(learn, tasks, seed=config.seed)
-    train(config, out, curriculum=curriculum, starts=CurriculumMaps(task, curriculum),
-          env_factory=task.env_factory)
+    train(config, out, curriculum=curriculum, starts=task, env_factory=task.env_factory)
 
 Syllabus samples with NumPy's global generator; the curriculum gives it a stream of its own
 (saved in its state, so that a resumed run draws the same tasks) and leaves the global one as
@@ -54,11 +53,10 @@ from ..envs.syllabus import (
     MapBands,
     TrainingOutcomes,
     float_array,
-    one_map,
 )
 from ..errors import ConfigError
 
-__all__ = ["SyllabusCurriculum", "CurriculumMaps"]
+__all__ = ["SyllabusCurriculum"]
 
 # The attributes of Syllabus's Learnability that make its state (it has no state API).
 _LEARNABILITY_STATE = (
@@ -153,8 +151,14 @@ class SyllabusCurriculum:
         """The band of the next episode's task."""
         return self.tasks.band(self.tasks.task(self._next(1)[0])[1])
 
-    def next_map(self) -> int:
-        """The map index (in the task source's list) of the next episode's task."""
+    def next_map(self, n_maps: int | None = None) -> int:
+        """The map index (in the task source's list of ``n_maps``) of the next episode's
+        task."""
+        if n_maps is not None and n_maps != self.tasks.maps:
+            raise ConfigError(
+                f"next_map: the run has {n_maps} maps, the curriculum's tasks {self.tasks.maps}; "
+                "build MapBands of the run's task source"
+            )
         return self.tasks.task(self._next(2)[0])[0]
 
     def update(
@@ -162,13 +166,13 @@ class SyllabusCurriculum:
         success: bool,
         band: Band | None = None,
         *,
-        map: int | None = None,
+        map_index: int | None = None,
         steps: int = 0,
         ret: float | None = None,
     ) -> None:
         """Report an episode: its band and map (default: the oldest handed-out task of that
         band, or the last one handed out), its length and return where known."""
-        task = self._match(band, map)
+        task = self._match(band, map_index)
         ev = getattr(self.curriculum, "evaluator", None)
         with self._stream():
             if isinstance(ev, TrainingOutcomes):
@@ -201,8 +205,8 @@ class SyllabusCurriculum:
             self._warned = True
             warnings.warn(
                 "SyllabusCurriculum: the map of a task was never read (next_map()), so its "
-                "outcome is credited to a map the episode may not have played; give the trainer "
-                "CurriculumMaps starts",
+                "outcome is credited to a map the episode may not have played; call next_map() "
+                "before each episode, as dlmkit's trainer does",
                 stacklevel=2,
             )
         return entry[0]
@@ -327,31 +331,3 @@ def _plain(x: Any) -> Any:
 
 def _unplain(x: Any) -> Any:
     return np.array(x["array"], float) if isinstance(x, Mapping) else x
-
-
-class CurriculumMaps:
-    """The trainer's starts on the map the curriculum picks (``curriculum.next_map()``).
-
-    ``dlmkit.rl.trainer.train(config, out, curriculum=c, starts=CurriculumMaps(task, c),
-    env_factory=task.env_factory)``, ``task`` being the run's
-    :class:`~dlmkit.rl.starts.ManyMapsTask` (or :class:`~dlmkit.rl.starts.PusherTask`):
-    the map of every start is the curriculum's, the start in its band is drawn by that map's
-    task source, as the run's own starts are. Everything else is the task's.
-    """
-
-    def __init__(self, task: Any, curriculum: Any):
-        self.task, self.curriculum = task, curriculum
-
-    def draw(self, band: Band, layer: str, mode: str, rng: np.random.Generator) -> dict:
-        """Reset options: a start in ``band`` of the curriculum's map."""
-        source = self.task.source
-        start = one_map(source, self.curriculum.next_map()).draw(band, rng, layer=layer, mode=mode)
-        options = start.options()
-        if hasattr(source, "source"):  # many maps: the env switches to it
-            options["map"] = start.map
-        return options
-
-    def __getattr__(self, name: str) -> Any:
-        if name in ("task", "curriculum"):
-            raise AttributeError(name)
-        return getattr(self.task, name)
