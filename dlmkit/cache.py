@@ -111,6 +111,7 @@ def _nbytes(dlm: Any) -> int:
     arrays = [getattr(dlm, k) for k in _ARRAYS] + [getattr(cs, k) for k in _CSPACE]
     return sum(a.nbytes for a in arrays)
 
+
 # np.load parses every array header with ast.literal_eval, which CPython 3.11 cannot run in
 # two threads at once (python/cpython#106905: "AST constructor recursion depth mismatch");
 # the many-maps background maker and the trainer read entries at the same time.
