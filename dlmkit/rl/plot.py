@@ -16,8 +16,13 @@ from ..io import atomic_path
 __all__ = ["plot_runs", "read_log"]
 
 
+#: Columns of ``log.csv`` that hold text: the episode's map of a many-maps run.
+TEXT_COLUMNS = ("map",)
+
+
 def read_log(run: str | Path) -> dict[str, np.ndarray]:
-    """The columns of a run's ``log.csv`` as float arrays (empty cells are NaN).
+    """The numeric columns of a run's ``log.csv`` as float arrays (empty cells are NaN); the
+    text columns (:data:`TEXT_COLUMNS`: a many-maps run's ``map``) are left out.
 
     Raises
     ------
@@ -43,7 +48,11 @@ def read_log(run: str | Path) -> dict[str, np.ndarray]:
             "run directory of 'dlmkit train'?"
         )
     try:
-        return {k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows]) for k in rows[0]}
+        return {
+            k: np.array([float(r[k]) if r[k] != "" else np.nan for r in rows])
+            for k in rows[0]
+            if k not in TEXT_COLUMNS
+        }
     except (TypeError, ValueError) as e:
         raise CheckpointError(f"{path}: a value is not a number ({str(e)[:80]})") from None
 
