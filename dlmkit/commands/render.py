@@ -7,7 +7,7 @@ import argparse
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from ..choices import ROBOT_SIDES
 from ..errors import CheckpointError, ConfigError
@@ -106,6 +106,7 @@ class Trained(NamedTuple):
     env_config: EnvConfig
     make_policy: Callable
     file: Path
+    config: Any = None  # the run's DQNConfig: its maps
 
 
 def load_trained(spec: str) -> Trained:
@@ -118,9 +119,12 @@ def load_trained(spec: str) -> Trained:
         The settings of the run's envs (d_success, control_period, rewards, ...), so the
         policy acts in the env it learned.
     make_policy : callable
-        ``make_policy(env)`` gives ``obs -> action`` (argmax of the Q-network).
+        ``make_policy(env)`` gives ``obs -> action`` (argmax of the Q-network); it raises
+        CheckpointError for an env whose observation or actions the network does not fit.
     file : Path
         The file the policy was read from.
+    config : DQNConfig
+        The run's config (its map or maps).
 
     Raises
     ------
@@ -138,6 +142,7 @@ def load_trained(spec: str) -> Trained:
         from ..rl import greedy_policy
         from ..rl import load_policy as load_run
         from ..rl.checkpoint import policy_file
+        from ..rl.on_map import check_fits
     except ImportError:
         raise CheckpointError(
             f"--policy: {spec!r}: this dlmkit has no trainer (dlmkit.rl) to "
@@ -147,9 +152,10 @@ def load_trained(spec: str) -> Trained:
     config, q = load_run(file)  # raises CheckpointError itself
 
     def make_policy(env):
+        check_fits(q, env, file)
         return greedy_policy(q)
 
-    return Trained(config.env_config(), make_policy, file)
+    return Trained(config.env_config(), make_policy, file, config)
 
 
 def load_policy(spec: str, env):
@@ -167,6 +173,15 @@ def load_policy(spec: str, env):
     if spec == "push":
         return push_policy(env)
     return load_trained(spec)[1](env)
+
+
+def _note_map(config, m, path: str) -> None:
+    """One line on stderr when the policy's run did not train on this map."""
+    from ..rl.on_map import map_note, map_record
+
+    note = map_note(map_record(config, m, {"map": path}))
+    if note:
+        print(f"render: {note}", file=sys.stderr)
 
 
 def run(args) -> int:
@@ -196,8 +211,6 @@ def run(args) -> int:
     trained = None
     if args.policy not in POLICIES:  # a checkpoint: its env settings come with it
         trained = load_trained(args.policy)
-        if not args.quiet:
-            print(f"render: policy loaded from {trained.file}", file=sys.stderr)
     m = load_map_from_args(args)
     config = trained[0] if trained else EnvConfig()
     given = {"d_success": args.d_success, "robot_side": args.robot_side}
@@ -208,6 +221,10 @@ def run(args) -> int:
         kwargs.update(dlm=dlm, render_background=dlm)
     env = PusherEnv(m, config=config, **kwargs)
     policy = trained[1](env) if trained else load_policy(args.policy, env)
+    if trained:  # the policy fits the env: say where it came from, and a map it never met
+        if not args.quiet:
+            print(f"render: policy loaded from {trained.file}", file=sys.stderr)
+        _note_map(trained.config, m, args.map)
     frames = []
     for k in range(args.episodes):
         ep_frames, info = record_episode(
