@@ -1,6 +1,7 @@
 """A trained policy tested on any map: the object's SPL of real episodes against a hand
 computation, the field-following pusher as a reference, the one-line note when the map is not
-one the run trained on (eval and render), and a policy file that does not fit its env."""
+one the run trained on (eval and render), a policy file that does not fit its env, and table4
+over many-maps runs."""
 
 from __future__ import annotations
 
@@ -184,3 +185,47 @@ def test_a_policy_that_does_not_fit_its_env_is_one_line_and_writes_nothing(cli, 
     rc, _, err = cli("render", room, "--policy", bad / "policy.pt", "--max-steps", 2, "-o", gif)
     assert rc == 2 and len(err.strip().splitlines()) == 1, err
     assert "floats per observation" in err and not gif.exists()
+
+
+def test_table4_sweeps_many_maps_runs_and_tests_them_on_the_first_map(cli, maps, tmp_path):
+    room, roomb = maps / "room-copy.yaml", maps / "roomb.yaml"
+    out = tmp_path / "t4"
+    args = ["table4", "--presets", "NC", "--seeds", 0, 1, "--maps", room, roomb, "--jobs", 1]
+    args += ["--episodes", 1, "--max-steps", 10, "--test-episodes", 2, "--no-progress"]
+    args += ["--hidden", 8, "--batch-size", 8, "--learning-starts", 8, "--out", out]
+    rc, table, err = cli(*args)
+    assert rc == 0, err
+    (row,) = json.loads((out / "table.json").read_text())
+    assert row["preset"] == "NC" and row["seeds"] == [0, 1] and row["pooled"].endswith("/4")
+    i = row["train_args"].index("--maps")
+    assert row["train_args"][i : i + 3] == ["--maps", str(room), str(roomb)]
+    assert row["eval_args"][-2:] == ["--map", str(room)]
+    for seed in (0, 1):
+        d = out / f"tuned-NC-s{seed}"
+        assert json.loads((d / "config.json").read_text())["maps"] == [str(room), str(roomb)]
+        test_map = json.loads((d / "eval-on-room-copy.json").read_text())["test_map"]
+        assert test_map["trained_on"] is True
+        assert test_map["training_maps"] == "room-copy, roomb"
+        assert not (d / "eval.json").exists()
+    assert "| NC | tuned |" in table
+    rc, _, err = cli(*args, "--collect")  # tabulated again from the same files
+    assert rc == 0, err
+    assert json.loads((out / "table.json").read_text()) == [row]
+
+
+def test_table4_tests_a_generated_first_map_from_a_file_it_writes(tmp_path):
+    from dlmkit.cli import build_parser
+    from dlmkit.commands.table4 import _TestMap
+    from dlmkit.families import generate_map
+    from dlmkit.maps import load_map
+    from dlmkit.rl.on_map import same_floor
+
+    args = build_parser().parse_args(["table4", "--maps", "rooms:2@1", "--out", str(tmp_path)])
+    test = _TestMap(args, {}, tmp_path)
+    assert test.train_changes == {"maps": ("rooms:2@1",)}
+    assert test.changes == {"map": str(tmp_path / "rooms-s1-0000.yaml")} and test.tag == (
+        "rooms-s1-0000"
+    )
+    test.write()
+    wall = setting("tuned").env.wall_band
+    assert same_floor(load_map(test.changes["map"]), generate_map("rooms", 1, 0, wall_band=wall))

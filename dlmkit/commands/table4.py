@@ -11,7 +11,7 @@ from typing import Any
 
 from ..errors import ConfigError
 from . import HelpFormatter
-from .map_options import MAP_FIELDS, add_map_arguments, load_run_map, map_changes
+from .map_options import MAP_FIELDS, add_map_arguments, flag_advice, load_run_map, map_changes
 
 __all__ = ["add_parser", "run"]
 
@@ -25,7 +25,9 @@ DESCRIPTION = (
     "table.png (the rows with their intervals and the paper's values) and curves.png (grouped "
     "curves; a row per region partition as in the paper's Fig. 6 when manual curricula are "
     "among them), and appends the command, dlmkit commit and package versions of each sitting "
-    "to OUT/sittings.jsonl."
+    "to OUT/sittings.jsonl. With --maps every run trains on many maps and is tested on one: "
+    "--map, else the first map of the list (a generated one is written to OUT/NAME.yaml to "
+    "be tested on); its result is RUN/eval-on-NAME.json."
 )
 
 
@@ -103,9 +105,28 @@ def add_parser(sub) -> argparse.ArgumentParser:
         metavar="N",
         help="runs trained at once, one core each (default: the cores of this machine)",
     )
-    add_map_arguments(p, positional=False)
+    _add_map_flags(p)
     add_config_arguments(p, skip=("setting", "curriculum", "seed", *MAP_FIELDS), grid=True)
     return p
+
+
+def _add_map_flags(p: argparse.ArgumentParser) -> None:
+    """The runs' map, or many maps and the one the runs are tested on."""
+    p.add_argument(
+        "--maps",
+        nargs="+",
+        metavar="SPEC",
+        help="many maps in every run, as dlmkit train --maps: map files, folders, globs or "
+        "family specs (rooms,shelves:50@3); the runs are tested on --map, else on the first "
+        "map of the list",
+    )
+    add_map_arguments(
+        p,
+        positional=False,
+        map_help="the runs' map (with --maps: the map they are tested on, by default the first "
+        "map of the list): a map YAML (dlmkit or ROS map_server), or a built-in map: warehouse "
+        "(the paper's) or room (4 x 3 m, for quick probes); default: the warehouse",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -128,12 +149,15 @@ def run(args: argparse.Namespace) -> int:
         args.jobs = default_jobs()
     if args.jobs < 1:
         raise ConfigError(f"--jobs: need at least 1 run at a time, got {args.jobs}")
-    variants = _variants({**config_changes(args), **map_changes(args)})
-    if not args.collect:  # a bad map gives its one line before anything is written
-        load_run_map(setting(args.setting, **variants[0][1]))
     out = Path(args.out)
-    specs = _specs(args, names, variants, out)  # every run checked before anything is written
+    changes = {**config_changes(args), **map_changes(args)}
+    test = _TestMap(args, changes, out)  # with --maps: the map the runs are tested on
+    variants = _variants(test.train_changes)
+    if not args.collect and not args.maps:  # a bad map gives its one line before anything else
+        load_run_map(setting(args.setting, **variants[0][1]))
+    specs = _specs(args, names, variants, out, test)  # every run checked before writing
     out.mkdir(parents=True, exist_ok=True)
+    test.write()
     from ..experiments.provenance import record
 
     record(out)
@@ -150,9 +174,12 @@ def run(args: argparse.Namespace) -> int:
         for folder in outcome["skipped"]:
             print(f"table4: {folder} is held by another sweep; not tabulated", file=sys.stderr)
     rows = []
+    main = _tests(args, test.tag)[0][2]
     for variant, _ in variants:
-        for _, _, file in _tests(args):
-            rows += collect(out, names, args.seeds, args.setting, file=file, variant=variant)
+        for _, _, file in _tests(args, test.tag):
+            rows += collect(
+                out, names, args.seeds, args.setting, file=file, variant=variant, main=main
+            )
     write_report(out, rows)
     runs = [
         out / folder_name(args.setting, name, seed, variant)
@@ -169,7 +196,9 @@ def run(args: argparse.Namespace) -> int:
     return 1 if not args.collect and outcome["failed"] else 0
 
 
-def _specs(args: argparse.Namespace, names: list[str], variants: list, out: Path) -> list:
+def _specs(
+    args: argparse.Namespace, names: list[str], variants: list, out: Path, test: _TestMap
+) -> list:
     """The sweep's runs, each checked against what its folder holds: a run trained with other
     settings is refused, and so is (with ``--collect``, which cannot test it again) a test
     made on other starts."""
@@ -189,7 +218,7 @@ def _specs(args: argparse.Namespace, names: list[str], variants: list, out: Path
                         "--best: the runs keep no best policy without --eval-every N; add it "
                         "or drop --best"
                     )
-                tests = tuple(_tests(args))
+                tests = tuple(_tests(args, test.tag))
                 redo = tuple(f for _, _, f in tests if (d / f).exists() and _stale(d / f, args))
                 if redo and args.collect:
                     saved = read_result(d / redo[0])  # one clear error for a foreign file
@@ -207,19 +236,76 @@ def _specs(args: argparse.Namespace, names: list[str], variants: list, out: Path
                         test_episodes=args.test_episodes,
                         test_seed=args.test_seed,
                         redo=redo,
+                        test_map=test.changes,
                     )
                 )
     return specs
 
 
-def _tests(args: argparse.Namespace) -> list[tuple[str, float, str]]:
-    """(policy, test epsilon, result file) of every test asked for."""
-    tests = [("final", 0.0, "eval.json")]
+def _tests(args: argparse.Namespace, on: str = "") -> list[tuple[str, float, str]]:
+    """(policy, test epsilon, result file) of every test asked for; ``on`` is the tag of the
+    test map of a many-maps sweep (:func:`~dlmkit.rl.evaluation.map_tag`)."""
+    from ..rl.evaluation import result_name
+
+    whole = (0.0, 1.0)
+    tests = [("final", 0.0, result_name(whole, 0.0, "final", on))]
     if args.best:
-        tests.append(("best", 0.0, "best-eval.json"))
+        tests.append(("best", 0.0, result_name(whole, 0.0, "best", on)))
     if args.test_epsilon > 0:
-        tests.append(("final", args.test_epsilon, f"eps{args.test_epsilon:g}-eval.json"))
+        eps = args.test_epsilon
+        tests.append(("final", eps, result_name(whole, eps, "final", on)))
     return tests
+
+
+class _TestMap:
+    """The map that the runs of a ``--maps`` sweep are tested on: ``--map``, else the first
+    map of the list (a generated one is written to ``OUT/NAME.yaml``, the file it is tested
+    on). Without ``--maps``, nothing: the runs are tested on their own map.
+
+    Attributes
+    ----------
+    train_changes : dict
+        The runs' config changes: ``maps`` in place of ``map``.
+    changes : dict or None
+        The test's map options (:func:`~dlmkit.rl.evaluation.evaluate`'s ``map_changes``).
+    tag : str
+        The test map's part of the result file name ("" without ``--maps``).
+    """
+
+    def __init__(self, args: argparse.Namespace, changes: dict[str, Any], out: Path):
+        self.train_changes, self.changes, self.tag, self._made = dict(changes), None, "", None
+        if not args.maps:
+            return
+        from ..many_maps import resolve_maps
+        from ..maps import map_overrides
+        from ..rl.evaluation import map_tag
+        from ..rl.settings import setting
+
+        given = self.train_changes.pop("map", None)
+        self.train_changes["maps"] = tuple(args.maps)
+        bodies = {k: v for k, v in changes.items() if k in MAP_FIELDS and k != "map"}
+        with flag_advice():  # every map checked (a bad one named) before anything is written
+            refs = resolve_maps(args.maps, map_overrides(**bodies))
+            if given is None and refs[0].path is None:
+                from ..families import generate_map
+
+                first_run = setting(args.setting, **_variants(self.train_changes)[0][1])
+                wall = first_run.env.wall_band
+                first = refs[0]
+                self._made = generate_map(first.family, first.seed, first.index, wall_band=wall)
+                given = str(out / f"{self._made.name}.yaml")
+            elif given is None:
+                given = refs[0].path
+            self.changes = {"map": given, **{k: v for k, v in bodies.items() if v is not None}}
+            m = self._made or load_run_map(setting(args.setting, **self.changes))
+        self.tag = map_tag(m.name, {k: v for k, v in self.changes.items() if k != "map"})
+
+    def write(self) -> None:
+        """Write the generated test map where the runs' tests read it."""
+        if self._made is not None and not Path(self.changes["map"]).exists():
+            from ..mapfile import write_map
+
+            write_map(self._made, self.changes["map"])
 
 
 def _stale(f: Path, args: argparse.Namespace) -> bool:

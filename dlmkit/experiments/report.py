@@ -78,10 +78,15 @@ def collect(
     setting: str,
     file: str = "eval.json",
     variant: dict[str, Any] | None = None,
+    main: str = "eval.json",
 ) -> list[dict[str, Any]]:
     """Per preset: every seed's test result and their aggregate (mean of the per-seed rates
     with a t interval over seeds, and the pooled successes with a Wilson interval), and the
     arguments that remake its runs and their test.
+
+    ``file`` is the result file read; a row of another file than the sweep's ``main`` test
+    (``eval.json``, ``eval-on-MAP.json`` for a test on another map) is labelled
+    ``PRESET/PREFIX`` by the file's prefix (``best``, ``eps0.3``).
 
     Raises
     ------
@@ -108,7 +113,7 @@ def collect(
         lo, hi = wilson_interval(s, n)
         rows.append(
             {
-                "preset": (name if file == "eval.json" else f"{name}/{file[:-10]}")
+                "preset": (name if file == main else f"{name}/{file[: -len(main) - 1]}")
                 + "".join(f" {k}={v}" for k, v in (variant or {}).items()),
                 "setting": setting,
                 "seeds": [r["seed"] for r in runs],
@@ -195,6 +200,8 @@ def eval_args(result: dict[str, Any]) -> list[str]:
     --------
     >>> eval_args({"total": 200, "test_seed": 12345, "policy": "best", "epsilon": 0.0})
     ['--episodes', '200', '--seed', '12345', '--best']
+    >>> eval_args({"total": 50, "test_map": {"given": ["map"], "map": "maps/a.yaml"}})
+    ['--episodes', '50', '--map', 'maps/a.yaml']
     """
     args = ["--episodes", str(result["total"])]
     if result.get("test_seed") is not None:
@@ -205,6 +212,10 @@ def eval_args(result: dict[str, Any]) -> list[str]:
         args.append("--best")
     if result.get("epsilon"):
         args += ["--epsilon", _word(result["epsilon"])]
+    test_map = result.get("test_map") or {}
+    for k in test_map.get("given", ()):  # the map options the test was given
+        v = test_map.get(k)
+        args += ["--" + k.replace("_", "-"), *map(_word, v if isinstance(v, list) else [v])]
     return args
 
 

@@ -43,6 +43,7 @@ class RunSpec:
     test_episodes: int = 200
     test_seed: int = 12345
     redo: tuple[str, ...] = ()  # test files to write again (made with another protocol)
+    test_map: dict[str, Any] | None = None  # the test's map options (evaluate's map_changes)
 
 
 def finished(spec: RunSpec) -> bool:
@@ -82,6 +83,7 @@ def run_one(spec: RunSpec, threads: int = 1) -> str:
                     seed=spec.test_seed,
                     policy=policy,
                     epsilon=eps,
+                    map_changes=spec.test_map,
                 )
         return "done"
 
