@@ -1,0 +1,76 @@
+"""Test policies, unchanged, on held-out generated maps and on the named maps; write the rows
+(one per policy and map), summary.json and table.md. Interrupted, the same command goes on.
+
+    python results/generalist/transfer.py OUT --heldout DIR --runs LABEL=RUN_DIR ... \\
+        [--episodes 10] [--references scripted field] [--named-episodes 100]
+
+A label ARM-sSEED puts a run in arm ARM with training seed SEED (intervals over seeds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+#: The named maps: never trained on, tested with more starts each.
+NAMED = (
+    ("examples/maps/warehouse.yaml", {}),
+    ("examples/maps/hall.yaml", {}),
+    ("examples/maps/nav2/depot.yaml", {"goal": (5.0, 7.5)}),
+)
+
+
+def fmt(v) -> str:
+    if isinstance(v, list):
+        m, lo, hi = v
+        return f"{m:.3f}" if lo is None else f"{m:.3f} [{lo:.2f}, {hi:.2f}]"
+    return f"{v:.3f}"
+
+
+def table(summary: dict) -> str:
+    arms = summary["arms"]
+    cols = ["generated", "worst_10", "spl", "warehouse", "hall", "depot"]
+    fams = sorted({k for a in arms.values() for k in a["figures"] if k.startswith("family:")})
+    head = ["arm", "seeds", *cols, *(f[7:] for f in fams)]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name, a in arms.items():
+        f = a["figures"]
+        cells = [name, str(len(a["seeds"]))]
+        cells += [fmt(f[c]) if c in f else "" for c in cols + fams]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> None:
+    from dlmkit.experiments.transfer import TestMap, play_maps, read_rows, summarise
+
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("out", type=Path)
+    p.add_argument("--heldout", type=Path, required=True, help="folder of generated maps")
+    p.add_argument("--runs", nargs="+", required=True, metavar="LABEL=RUN_DIR")
+    p.add_argument("--episodes", type=int, default=10, help="starts per held-out map")
+    p.add_argument("--named-episodes", type=int, default=100, help="starts per named map")
+    p.add_argument("--references", nargs="*", default=["scripted", "field"])
+    p.add_argument("--seed", type=int, default=12345)
+    args = p.parse_args(argv)
+    policies = dict(r.split("=", 1) for r in args.runs)
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows = args.out / "rows.csv"
+    named = [TestMap(str(ROOT / f), "", changes) for f, changes in NAMED]
+    held = [TestMap(str(f), f.stem.split("-")[0]) for f in sorted(args.heldout.glob("*.yaml"))]
+    common = dict(references=args.references, seed=args.seed, log=lambda s: print(s, flush=True))
+    play_maps(policies, named, rows, episodes=args.named_episodes, **common)
+    play_maps(policies, held, rows, episodes=args.episodes, **common)
+    summary = summarise(read_rows(rows))
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    (args.out / "table.md").write_text(table(summary))
+    print(table(summary))
+
+
+if __name__ == "__main__":
+    main()
