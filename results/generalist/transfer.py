@@ -3,6 +3,7 @@
 
     python results/generalist/transfer.py OUT --heldout DIR --runs LABEL=RUN_DIR ... \\
         [--episodes 10] [--references scripted field] [--named-episodes 100]
+    python results/generalist/transfer.py OUT --merge DIR ...   # the rows of several tests
 
 A label ARM-sSEED puts a run in arm ARM with training seed SEED (intervals over seeds).
 """
@@ -47,28 +48,49 @@ def table(summary: dict) -> str:
 
 
 def main(argv=None) -> None:
-    from dlmkit.experiments.transfer import TestMap, play_maps, read_rows, summarise
+    from dlmkit.experiments.transfer import TestMap, play_maps
 
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("out", type=Path)
-    p.add_argument("--heldout", type=Path, required=True, help="folder of generated maps")
-    p.add_argument("--runs", nargs="+", required=True, metavar="LABEL=RUN_DIR")
+    p.add_argument("--heldout", type=Path, help="folder of generated maps")
+    p.add_argument("--runs", nargs="+", default=[], metavar="LABEL=RUN_DIR")
+    p.add_argument(
+        "--merge",
+        nargs="+",
+        type=Path,
+        default=[],
+        metavar="DIR",
+        help="summarise the rows.csv of these folders together (tests run apart)",
+    )
     p.add_argument("--episodes", type=int, default=10, help="starts per held-out map")
     p.add_argument("--named-episodes", type=int, default=100, help="starts per named map")
     p.add_argument("--references", nargs="*", default=["scripted", "field"])
     p.add_argument("--seed", type=int, default=12345)
     args = p.parse_args(argv)
-    policies = dict(r.split("=", 1) for r in args.runs)
     args.out.mkdir(parents=True, exist_ok=True)
     rows = args.out / "rows.csv"
+    if args.merge:
+        parts = [(d / "rows.csv").read_text().splitlines() for d in args.merge]
+        lines = parts[0][:1] + [line for part in parts for line in part[1:]]
+        rows.write_text("\n".join(lines) + "\n")
+        return write(args.out, rows)
+    if args.heldout is None or not args.runs:
+        p.error("--heldout and --runs are needed (or --merge)")
+    policies = dict(r.split("=", 1) for r in args.runs)
     named = [TestMap(str(ROOT / f), "", changes) for f, changes in NAMED]
     held = [TestMap(str(f), f.stem.split("-")[0]) for f in sorted(args.heldout.glob("*.yaml"))]
     common = dict(references=args.references, seed=args.seed, log=lambda s: print(s, flush=True))
     play_maps(policies, named, rows, episodes=args.named_episodes, **common)
     play_maps(policies, held, rows, episodes=args.episodes, **common)
+    write(args.out, rows)
+
+
+def write(out: Path, rows: Path) -> None:
+    from dlmkit.experiments.transfer import read_rows, summarise
+
     summary = summarise(read_rows(rows))
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    (args.out / "table.md").write_text(table(summary))
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    (out / "table.md").write_text(table(summary))
     print(table(summary))
 
 
