@@ -104,6 +104,15 @@ class PusherEnv(gym.Env):
     DLM's distance field (:class:`dlmkit.field.PathField`). Map-independent, like the six: it
     tells two sides of a wall apart and points the way round it.
 
+    ``observation="sensing"`` gives ``Box(87,)``: 29 floats per step, the nine geodesic ones,
+    then 8 range gaps round the object and 8 round the robot (0 where the body's outline
+    touches a wall or an obstacle that way, 1 where it is free for ``max_range`` = 1.5 m; ray
+    k at the robot's heading + k * 45 deg; :class:`dlmkit.sensing.MapSensing`), then cos and
+    sin of the directions to the points 0.5 m and 1.5 m ahead along the object's route, in the
+    robot's frame. ``"ranges"`` (25 floats per step: the nine and the gaps) and ``"ahead"``
+    (13: the nine and the route ahead) are its two halves. What it sees near the bodies is what
+    lets one policy push on maps it never met.
+
     ## Rewards
 
     * ``success_reward`` (+1) when the object's centre comes within ``d_success`` of the goal;
