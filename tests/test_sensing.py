@@ -274,3 +274,26 @@ def test_bad_options_are_one_clear_error(options, match):
 def test_the_lookahead_without_a_field_is_one_clear_error(polygon_map):
     with pytest.raises(ConfigError, match="path field"):
         MapSensing(polygon_map)
+
+
+def test_the_sensing_observation_is_the_geodesic_nine_then_what_map_sensing_reads():
+    pytest.importorskip("pymunk")
+    pytest.importorskip("gymnasium")
+    from dlmkit.envs import PusherEnv
+    from dlmkit.field import PathField
+    from dlmkit.observations import OBSERVATIONS
+
+    for kind, size in (("ranges", 25), ("ahead", 13), ("sensing", 29)):
+        env = PusherEnv("examples/maps/hall.yaml", observation=kind)
+        geo = PusherEnv("examples/maps/hall.yaml", observation="geodesic")
+        assert env.observation_space.shape == (3 * size,) == (3 * OBSERVATIONS[kind].size,)
+        ref = MapSensing(env.map, PathField.from_dlm(env.dlm), OBSERVATIONS[kind].sensing)
+        obs, info = env.reset(seed=3)
+        g, _ = geo.reset(seed=3)
+        for step in range(6):
+            assert obs[:9] == pytest.approx(g[:9], abs=1e-5)
+            want = ref.features(info["robot_pose"], info["object_pose"])
+            assert obs[9:size] == pytest.approx(want, abs=1e-5)
+            assert env.observation_space.contains(obs)
+            obs, _, _, _, info = env.step(step % 6)
+            g, *_ = geo.step(step % 6)
