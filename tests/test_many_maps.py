@@ -253,3 +253,14 @@ def test_the_curriculum_wrapper_and_a_pickled_copy_play_the_drawn_maps(maps):
         assert info["map"] == env.unwrapped.map.name == env.unwrapped.task.map.name
         seen.add(info["map"])
     assert seen == {"a", "b"}
+
+
+def test_a_run_stopped_by_its_env_step_budget_mid_episode_goes_on_over_many_maps(maps, tmp_path):
+    """The episode in progress at the budget is kept with its map, and a resume with a larger
+    budget replays it on that map: the log equals a run made with the larger budget at once."""
+    train(config(maps, episodes=None, env_steps=150), tmp_path / "whole")
+    cut = tmp_path / "cut"
+    first = train(config(maps, episodes=None, env_steps=70), cut)
+    assert first.finished and first.env_steps == 70
+    train(None, cut, resume=True, changes={"env_steps": 150})
+    assert rows(cut) == rows(tmp_path / "whole")

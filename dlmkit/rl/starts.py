@@ -11,11 +11,12 @@ The trainer only needs two callables, so tests (and other envs) can pass their o
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import CheckpointError, ConfigError
 from .config import DQNConfig
 
 __all__ = ["PusherTask", "ManyMapsTask", "task_of", "load_task_map", "map_overrides_of", "ROOM"]
@@ -187,6 +188,24 @@ class ManyMapsTask(PusherTask):
         ``band`` of it and a robot pose next to it."""
         task = self.source.draw(band, rng, layer=layer, mode=mode, map_index=map_index)
         return {**task.options(), "map": task.map}
+
+    def number(self, options: dict[str, Any]) -> int:
+        """The number in the run's list of the map of reset options."""
+        return self.source.number(options["map"])
+
+    def map_of(self, index: int | None, saved: Mapping[str, Any]):
+        """The map of a checkpoint's episode in progress: map ``index`` of the list, or (in
+        checkpoints that kept no number) the one named as ``saved`` names it."""
+        if index is not None:
+            return self.source.map(int(index))
+        name = saved.get("name")
+        for i, ref in enumerate(self.source.refs):
+            if ref.name == name or (ref.path is not None and self.source.map(i).name == name):
+                return self.source.map(i)
+        raise CheckpointError(
+            f"checkpoint: its episode in progress played map {name!r}, which is not among the "
+            "run's maps; resume with the maps the run was trained on"
+        )
 
     def _task(self, options: dict[str, Any]):
         from ..task import Task

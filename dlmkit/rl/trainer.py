@@ -274,7 +274,7 @@ class _Run:
             difficulty=self.starts.difficulty(options),
             epsilon=epsilon_at(self.config, c, self.stats.episode),
             map=getattr(options.get("map"), "name", ""),
-            map_index=map_index,
+            map_index=map_index if "map" not in options else self.starts.number(options),
             rng=rng_state(env.unwrapped.np_random),
             seed=seed,
             options=options,
@@ -335,10 +335,10 @@ class _Run:
         """Report env i's finished episode to the curriculum; its log row."""
         ep, stats, cfg = self.running[i], self.stats, self.config
         self.running[i] = None
-        if ep.map_index is None:
-            self.curriculum.update(ep.success, ep.band)
-        else:
+        if hasattr(self.curriculum, "next_map"):  # a curriculum over maps: the map played
             self.curriculum.update(ep.success, ep.band, map_index=ep.map_index)
+        else:
+            self.curriculum.update(ep.success, ep.band)
         stats.episode += 1
         stats.wall_time = wall_time
         row = episode_row(stats, ep, self.agent.updates, cfg)
@@ -389,7 +389,10 @@ class _Run:
         """Bring env i back to where its episode stood: the same reset, the same actions."""
         env = self.envs[i]
         _set_env_rng(env, ep.rng)
-        o, _ = env.reset(seed=ep.seed, options=ep.options)
+        options = ep.options
+        if options is not None and isinstance(options.get("map"), Mapping):  # saved as data
+            options = {**options, "map": self.starts.map_of(ep.map_index, options["map"])}
+        o, _ = env.reset(seed=ep.seed, options=options)
         ended = False
         for a in ep.actions:
             o, _, terminated, truncated, _ = env.step(a)
