@@ -12,6 +12,7 @@ import sys
 from collections.abc import Sequence
 
 from . import __version__
+from .commands.advice import run_flag_advice
 from .errors import DlmkitError
 
 __all__ = ["main", "build_parser"]
@@ -42,7 +43,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args._run(args) or 0)
+        with run_flag_advice():  # the library's advice about a run directory, as flags
+            return int(args._run(args) or 0)
     except DlmkitError as e:
         print(f"dlmkit {args.command}: error: {e}", file=sys.stderr)
         return 2

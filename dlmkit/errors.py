@@ -19,7 +19,16 @@ __all__ = [
 
 
 class DlmkitError(Exception):
-    """Base class of every error dlmkit raises on bad input."""
+    """Base class of every error dlmkit raises on bad input.
+
+    ``parameter``, where given, names the argument or setting of dlmkit's own API that the
+    message's advice is about (``resume``, ``out``, ``eval_every``), so that a front end can
+    phrase that advice its own way (a flag).
+    """
+
+    def __init__(self, *args: object, parameter: str | None = None):
+        super().__init__(*args)
+        self.parameter = parameter
 
 
 class MapError(DlmkitError):

@@ -134,7 +134,9 @@ def _refused_object(message: str) -> str:
 def read_checkpoint(path: Path) -> dict[str, Any]:
     if not path.exists():
         raise CheckpointError(
-            f"{path}: no checkpoint to resume from; start the run again without --resume"
+            f"{path}: no checkpoint to resume from; start the run again as a new run "
+            "(resume=False)",
+            parameter="resume",
         )
     state = load_data(path, "checkpoint")
     if not isinstance(state, dict) or state.get("version") != CKPT_VERSION:
@@ -184,7 +186,9 @@ def prepare_run_dir(
     if resume:
         if not cfg_path.exists():
             raise CheckpointError(
-                f"{out}: not a run directory (no config.json); start it without --resume"
+                f"{out}: not a run directory (no config.json); start it as a new run "
+                "(resume=False)",
+                parameter="resume",
             )
         saved = DQNConfig.load(cfg_path)
         changes = dict(changes)
@@ -193,8 +197,9 @@ def prepare_run_dir(
         bad = sorted(k for k in changes if k not in RESUME_CHANGES)
         if bad:
             raise ConfigError(
-                f"--resume: cannot change {', '.join(bad)} of a run (only "
-                f"{', '.join(RESUME_CHANGES)}); start a new run instead"
+                f"{out}: a resumed run cannot change {', '.join(bad)} (only "
+                f"{', '.join(RESUME_CHANGES)}); start a new run instead",
+                parameter="changes",
             )
         new = saved.replace(**changes)
         if new != saved:
@@ -208,12 +213,14 @@ def prepare_run_dir(
         raise ConfigError("train: a config is needed to start a new run")
     if cfg_path.exists() or (out / "checkpoint.pt").exists():
         raise CheckpointError(
-            f"{out}: already holds a run; use --resume to continue it or choose another --out"
+            f"{out}: already holds a run; continue it (resume=True) or choose another run "
+            "directory",
+            parameter="out",
         )
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise ConfigError(f"--out {out}: cannot create the run directory ({e})") from None
+        raise ConfigError(f"{out}: cannot create the run directory ({e})") from None
     return config, None  # config.json is written once the run has started
 
 
@@ -264,7 +271,10 @@ def policy_file(path: str | Path, which: str = "final") -> Path:
     if which == "best":
         file = run / "best_policy.pt"
         if not file.exists():
-            raise CheckpointError(f"{file}: no best policy; train with --eval-every N to keep one")
+            raise CheckpointError(
+                f"{file}: no best policy; train with eval_every > 0 to keep one",
+                parameter="eval_every",
+            )
     elif which != "final":
         raise ConfigError(f"policy: unknown {which!r}; use final or best")
     else:
