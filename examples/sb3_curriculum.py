@@ -25,9 +25,9 @@ from stable_baselines3 import DQN, PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import SubprocVecEnv
 
-from dlmkit.curriculum import preset
 from dlmkit.envs.curriculum import CurriculumHub, CurriculumWrapper
 from dlmkit.rl.evaluation import run_episodes
+from dlmkit.rl.schedule import make_curriculum
 from dlmkit.rl.settings import setting
 from dlmkit.rl.starts import PusherTask
 
@@ -66,7 +66,7 @@ def make_env(task: PusherTask, config, client):
     return thunk
 
 
-def main(argv: list[str] | None = None) -> None:
+def parse(argv: list[str] | None = None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--map", default=None, help="map YAML (default: the paper's warehouse)")
     ap.add_argument("--curriculum", default="NC", help="a dlmkit preset: NC, PP1, GS, ...")
@@ -82,15 +82,32 @@ def main(argv: list[str] | None = None) -> None:
         help="PPO with SB3's defaults, or DQN with dlmkit's tuned values where SB3 has them",
     )
     ap.add_argument("--smoke", action="store_true", help="a few hundred steps, for the tests")
-    args = ap.parse_args(argv)
-    episodes = 4 if args.smoke else args.episodes
+    return ap.parse_args(argv)
 
-    # the env settings of dlmkit's tuned DQN runs (one action per second, 100 steps), so that
-    # both learners face the same task and the same test
+
+def settings(args: argparse.Namespace):
+    """The run's config and its curriculum. The env settings are those of dlmkit's tuned DQN
+    runs (one action per second, 100 steps), so that both learners face the same task and the
+    same test; the curriculum is made as ``dlmkit train`` makes it, so one that draws (GS)
+    draws from a stream of ``--seed``: the same seed gives the same bands."""
     chosen = {k: v for k in ("reward", "observation") if (v := getattr(args, k)) is not None}
-    config = setting("tuned", map=args.map, curriculum=args.curriculum, seed=args.seed, **chosen)
+    episodes = 4 if args.smoke else args.episodes
+    config = setting(
+        "tuned",
+        map=args.map,
+        curriculum=args.curriculum,
+        seed=args.seed,
+        episodes=episodes,
+        **chosen,
+    )
+    return config, make_curriculum(config)
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse(argv)
+    config, curriculum = settings(args)
+    episodes = config.episodes
     task = PusherTask(config)
-    curriculum = preset(args.curriculum, episodes=episodes)
     hub = CurriculumHub(curriculum, args.envs)
     envs = SubprocVecEnv([make_env(task, config, hub.client(i)) for i in range(args.envs)])
     envs.seed(args.seed)

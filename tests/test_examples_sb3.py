@@ -12,10 +12,12 @@ from .conftest import ROOT
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("torch")
 
+EXAMPLE = ROOT / "examples" / "sb3_curriculum.py"
+
 
 def test_sb3_with_a_curriculum_in_the_main_process():
     r = subprocess.run(
-        [sys.executable, str(ROOT / "examples" / "sb3_curriculum.py"), "--smoke"],
+        [sys.executable, str(EXAMPLE), "--smoke"],
         capture_output=True,
         text=True,
         cwd=ROOT,
@@ -26,3 +28,34 @@ def test_sb3_with_a_curriculum_in_the_main_process():
     assert "test success" in r.stdout and "/5 = " in r.stdout
     # every episode that ended in a worker reached the main-process curriculum exactly once
     assert "episodes ended in the workers: 4, outcomes the curriculum got: 4" in r.stdout
+
+
+def _example():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("sb3_curriculum", EXAMPLE)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_same_seed_gives_the_example_the_same_bands():
+    """The example's GS curriculum draws from a stream of --seed, the one that ``dlmkit
+    train`` gives it: the same bands for the same outcomes, other bands for another seed."""
+    from dlmkit.rl.schedule import make_curriculum
+
+    example = _example()
+
+    def bands(curriculum) -> list[tuple[float, float]]:
+        drawn = []
+        for k in range(40):
+            drawn.append(curriculum.band())
+            curriculum.update(k % 3 == 0)
+        return drawn
+
+    config, first = example.settings(example.parse(["--curriculum", "GS", "--seed", "1"]))
+    _, again = example.settings(example.parse(["--curriculum", "GS", "--seed", "1"]))
+    _, other = example.settings(example.parse(["--curriculum", "GS", "--seed", "2"]))
+    drawn = bands(first)
+    assert bands(again) == drawn == bands(make_curriculum(config))
+    assert bands(other) != drawn
