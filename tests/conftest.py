@@ -1,9 +1,13 @@
-"""Small fixture maps shared by the tests."""
+"""Small fixture maps shared by the tests; the tests' own DLM cache; the groups that keep
+pytest-xdist from making a module's shared fixtures once per worker."""
 
 from __future__ import annotations
 
+import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import cv2
@@ -14,6 +18,32 @@ from dlmkit.maps import load_map, map_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 WAREHOUSE = ROOT / "examples" / "maps" / "warehouse.yaml"  # a link to dlmkit/data/warehouse.yaml
+
+
+def pytest_configure(config):
+    """One DLM cache for the whole run, not the user's: made by the process that starts the
+    run and inherited by its xdist workers and the commands the tests start, so that a DLM is
+    built once per run and never read from an earlier one."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        return
+    config.dlm_cache = tempfile.mkdtemp(prefix="dlmkit-test-cache-")
+    os.environ["DLMKIT_CACHE"] = config.dlm_cache
+
+
+def pytest_unconfigure(config):
+    if getattr(config, "dlm_cache", None):
+        shutil.rmtree(config.dlm_cache, ignore_errors=True)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests that share a module-scoped fixture (a trained run, a built DLM) run in one
+    xdist worker (``--dist loadgroup``), which makes the fixture once; the others are spread
+    one by one."""
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        defs = info.name2fixturedefs.values() if info is not None else ()
+        if any(d and d[-1].scope == "module" for d in defs):
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
 
 
 def run_cli(*args, cwd=None, timeout: float = 300) -> subprocess.CompletedProcess:
