@@ -121,33 +121,39 @@ def test_sweep_killed_six_times_loses_nothing(tmp_path):
     assert "NC" in table and "BAND:0:0.5" in table
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_an_interrupted_sweep_stops_now_and_resumes(tmp_path, sig):
-    """Ctrl-C or a kill ends a sweep within seconds, its workers with it, not when the runs
-    in progress end; the next sweep resumes those runs."""
+def test_an_interrupted_sweep_stops_now_and_resumes(tmp_path):
+    """Ctrl-C, then a kill (SIGTERM), each ends a sweep within seconds, its workers with it,
+    not when the runs in progress end; the next sweep resumes those runs."""
     out = tmp_path / "sweep"
+    episodes = 40
     args = ["table4", "--out", out, "--map", "room", "--presets", "NC", "--seeds", 0, 1]
-    args += ["--episodes", 150, "--test-episodes", 2, "--jobs", 2, *SMALL]
+    args += ["--episodes", episodes, "--test-episodes", 2, "--jobs", 2, *SMALL]
     runs = [out / f"tuned-NC-s{s}" for s in (0, 1)]
+    logs = [r / "log.csv" for r in runs]
     # a shell's background job inherits SIGINT ignored; a user's Ctrl-C reaches a sweep that
     # was started in the foreground, so the test starts it with the default disposition
     default_sigint = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)  # noqa: E731
-    proc = subprocess.Popen(_dlmkit(*args), stderr=subprocess.DEVNULL, preexec_fn=default_sigint)
-    give_up = time.monotonic() + 120
-    while _rows([r / "log.csv" for r in runs]) < 6 and time.monotonic() < give_up:
-        time.sleep(0.05)
-    assert proc.poll() is None, "the sweep ended before it could be interrupted"
-    proc.send_signal(sig)
-    assert proc.wait(timeout=30) == 130
-    _no_orphans(runs)
-    # it stopped mid-run: a sweep that waited for its runs would have trained and tested them
-    assert _rows([r / "log.csv" for r in runs]) < 2 * 150
-    assert not any((r / "eval.json").exists() for r in runs)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        rows = _rows(logs)
+        proc = subprocess.Popen(
+            _dlmkit(*args), stderr=subprocess.DEVNULL, preexec_fn=default_sigint
+        )
+        give_up = time.monotonic() + 120
+        while _rows(logs) < rows + 6 and time.monotonic() < give_up:
+            time.sleep(0.05)
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        proc.send_signal(sig)
+        assert proc.wait(timeout=30) == 130
+        _no_orphans(runs)
+        # it stopped mid-run: a sweep that waited for its runs would have trained and tested
+        # them
+        assert _rows(logs) < 2 * episodes
+        assert not any((r / "eval.json").exists() for r in runs)
     last = subprocess.run(_dlmkit(*args), capture_output=True, text=True, timeout=600)
     assert last.returncode == 0, last.stderr
     for r in runs:
         with open(r / "log.csv", newline="") as fh:
-            assert [int(row["episode"]) for row in csv.DictReader(fh)] == list(range(1, 151))
+            assert [int(row["episode"]) for row in csv.DictReader(fh)] == list(range(1, 41))
         assert json.loads((r / "eval.json").read_text())["total"] == 2
 
 
