@@ -627,6 +627,8 @@ def test_table4_trains_tests_and_tabulates(tmp_path, capsys):
         "--learning-starts",
         "8",
         "--no-progress",
+        "--jobs",  # in this process: the pool of workers is test_sweep's
+        "1",
     ]
     assert main(args) == 0
     rows = json.loads((out / "table.json").read_text())

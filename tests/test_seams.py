@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import re
+import signal
 
 import pytest
 
@@ -94,17 +95,25 @@ def test_the_config_is_frozen():
         (["--map", "no/such/map.yaml"], "no/such/map.yaml"),
     ],
 )
-def test_a_train_that_cannot_start_says_why_and_leaves_nothing(tmp_path, args, message):
+def test_a_train_that_cannot_start_says_why_and_leaves_nothing(tmp_path, args, message, capsys):
+    """In this process (a traceback would fail the test): exit 2 and one line."""
     pytest.importorskip("torch")
+    from dlmkit.cli import main
+
     out = tmp_path / "run"
-    r = dlmkit("train", "--out", out, "--episodes", 2, "--no-progress", *args)
-    assert r.returncode == 2, r.stderr
-    assert message in r.stderr and "Traceback" not in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1
+    before = signal.getsignal(signal.SIGTERM)
+    try:
+        rc = main(["train", "--out", str(out), "--episodes", "2", "--no-progress", *args])
+    finally:
+        signal.signal(signal.SIGTERM, before)  # train sets its own
+    err = capsys.readouterr().err
+    assert rc == 2 and message in err, err
+    assert len(err.strip().splitlines()) == 1
     assert not (out / "config.json").exists()
 
 
 def test_eval_refuses_an_epsilon_outside_0_1(tmp_path):
+    """As a user's command: its own process, exit 2, no traceback."""
     pytest.importorskip("torch")
     r = dlmkit("eval", tmp_path, "--epsilon", 1.5)
     assert r.returncode == 2 and "--epsilon" in r.stderr and "Traceback" not in r.stderr
