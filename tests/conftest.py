@@ -35,15 +35,22 @@ def pytest_unconfigure(config):
         shutil.rmtree(config.dlm_cache, ignore_errors=True)
 
 
+#: The modules of the longest tests (runs killed and resumed, sweeps, the physics soak), run
+#: first so that no worker is left with one of them at the end while the others are idle.
+SLOW_FIRST = ("test_kill", "test_sweep", "test_resume", "test_envs", "test_map_options")
+
+
 def pytest_collection_modifyitems(config, items):
     """Tests that share a module-scoped fixture (a trained run, a built DLM) run in one
     xdist worker (``--dist loadgroup``), which makes the fixture once; the others are spread
-    one by one."""
+    one by one, the modules of :data:`SLOW_FIRST` first."""
+    slow = {name: k for k, name in enumerate(SLOW_FIRST)}
+    items.sort(key=lambda item: slow.get(item.path.stem, len(slow)))
     for item in items:
         info = getattr(item, "_fixtureinfo", None)
         defs = info.name2fixturedefs.values() if info is not None else ()
         if any(d and d[-1].scope == "module" for d in defs):
-            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.partition("::")[0]))
 
 
 def run_cli(*args, cwd=None, timeout: float = 300) -> subprocess.CompletedProcess:
