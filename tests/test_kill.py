@@ -1,5 +1,5 @@
-"""SIGKILL at random moments: a training run and a sweep, killed six times and resumed each
-time, end complete, with every episode logged exactly once and a usable policy."""
+"""SIGKILL at random moments: a training run killed six times and a sweep killed four times,
+resumed each time, end complete, with every episode logged exactly once and a usable policy."""
 
 from __future__ import annotations
 
@@ -21,6 +21,9 @@ from dlmkit.experiments.claim import _running  # noqa: E402
 from .test_rl import TINY  # noqa: E402
 
 KILLS = 6  # twice during start-up, four times while training
+#: A sweep's kills: twice during start-up, twice while training (each restart starts the sweep
+#: and its two workers, the most costly start of these tests).
+SWEEP_KILLS = 4
 SMALL = ["--max-steps", "25", "--hidden", "16 16", "--batch-size", "16", "--learning-starts"]
 SMALL += ["16", "--checkpoint-every", "2", "--no-progress"]
 
@@ -50,14 +53,16 @@ def _no_orphans(folders) -> None:
         assert not _running(pid), f"{f.name}: worker {pid} outlived its sweep"
 
 
-def _kill_loop(command, done, logs, episodes: int, seed: int, after_kill=None) -> int:
-    """Run ``command()`` and SIGKILL it, KILLS times: twice during start-up, then each time
+def _kill_loop(
+    command, done, logs, episodes: int, seed: int, after_kill=None, kills: int = KILLS
+) -> int:
+    """Run ``command()`` and SIGKILL it, ``kills`` times: twice during start-up, then each time
     the logs have grown to a random number of episodes (and a random fraction of a second
     more); then run it to the end. Returns how many kills hit a running process."""
     rng = np.random.default_rng(seed)
-    marks = np.sort(rng.integers(1, episodes, KILLS))
+    marks = np.sort(rng.integers(1, episodes, kills))
     hits = 0
-    for k in range(KILLS):
+    for k in range(kills):
         proc = subprocess.Popen(command(), stderr=subprocess.DEVNULL)
         if k < 2:
             time.sleep(float(rng.uniform(0.2, 1.5)))
@@ -102,7 +107,7 @@ def test_training_killed_six_times_loses_nothing(tmp_path):
     assert json.loads(r.stdout.strip().splitlines()[-1])["total"] == 3
 
 
-def test_sweep_killed_six_times_loses_nothing(tmp_path):
+def test_sweep_killed_four_times_loses_nothing(tmp_path):
     out = tmp_path / "sweep"
     args = ["table4", "--out", out, "--map", "room", "--presets", "NC", "band:0:0.5"]
     args += ["--seeds", 0, 1, "--episodes", 12, "--test-episodes", 3, "--jobs", 2]
@@ -111,7 +116,8 @@ def test_sweep_killed_six_times_loses_nothing(tmp_path):
     runs = [out / f"tuned-{p}-s{s}" for p in ("NC", "BAND:0:0.5") for s in (0, 1)]
     done = lambda: all((r / "eval.json").exists() for r in runs)  # noqa: E731
     logs = [r / "log.csv" for r in runs]
-    assert _kill_loop(lambda: cmd, done, logs, 4 * 12, 1, lambda: _no_orphans(runs)) >= KILLS - 1
+    hits = _kill_loop(lambda: cmd, done, logs, 4 * 12, 1, lambda: _no_orphans(runs), SWEEP_KILLS)
+    assert hits >= SWEEP_KILLS - 1
     for r in runs:
         with open(r / "log.csv", newline="") as fh:
             assert [int(row["episode"]) for row in csv.DictReader(fh)] == list(range(1, 13))
