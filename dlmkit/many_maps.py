@@ -84,7 +84,7 @@ def resolve_maps(specs: Sequence[str], overrides: Mapping[str, Any] | None = Non
     from .maps import load_map
 
     if not specs:
-        raise ConfigError("--maps: name at least one map file, folder, glob or family spec")
+        raise ConfigError("maps: name at least one map file, folder, glob or family spec")
     refs: list[MapRef] = []
     for spec in specs:
         spec = str(spec)
@@ -92,18 +92,18 @@ def resolve_maps(specs: Sequence[str], overrides: Mapping[str, Any] | None = Non
         if p.is_dir():
             files = sorted(q for q in p.iterdir() if q.suffix in _SUFFIXES and q.is_file())
             if not files:
-                raise ConfigError(f"--maps {spec}: the folder holds no .yaml map files")
+                raise ConfigError(f"maps {spec}: the folder holds no .yaml map files")
         elif _GLOB & set(spec):
             files = sorted(Path(q) for q in glob.glob(spec) if Path(q).is_file())
             if not files:
-                raise ConfigError(f"--maps {spec}: the glob matches no files")
+                raise ConfigError(f"maps {spec}: the glob matches no files")
         elif p.exists() or p.suffix in _SUFFIXES or os.sep in spec or "/" in spec:
             files = [p]
         else:
             fam = parse_family_spec(spec)
             if fam.n is None:
                 raise ConfigError(
-                    f"--maps {spec}: a family spec needs a count of maps, e.g. {spec.split('@')[0]}"
+                    f"maps {spec}: a family spec needs a count of maps, e.g. {spec.split('@')[0]}"
                     f":100@{fam.seed}"
                 )
             refs += [MapRef(family=f, seed=fam.seed, index=i) for f, i in fam]

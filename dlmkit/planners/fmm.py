@@ -69,7 +69,7 @@ def _march(m: Map, grid: Grid, free: np.ndarray, order: int, seed_radius: float)
         raise PlanningError(
             "planner fmm needs scikit-fmm, which is not installed: pip install scikit-fmm (where "
             "no wheel exists pip compiles it and needs a C++ compiler, e.g. apt install g++); "
-            "or use --planner grid or exact"
+            "or use the grid or exact planner"
         )
     d = skfmm.distance(np.ma.MaskedArray(phi, ~region), dx=grid.resolution, order=order)
     out = np.where(region, np.ma.filled(d, np.nan) + r0, np.nan)

@@ -219,7 +219,7 @@ class DQNConfig:
                 "it 'dlm'"
             )
         if self.maps is not None and self.map is not None:
-            raise ConfigError("config.maps: give --map (one map) or --maps (many), not both")
+            raise ConfigError("config.maps: give map (one map) or maps (many), not both")
         if self.curriculum.lower().startswith("band:"):
             band_of(self.curriculum)
 

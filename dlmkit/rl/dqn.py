@@ -165,8 +165,8 @@ class DQNAgent:
         if not math.isfinite(loss_value):
             raise NonFiniteLossError(
                 f"TD loss is {loss_value} at update {self.updates + 1}; training stopped (the "
-                "last checkpoint holds the weights before it). Lower lr, use --loss huber "
-                "--grad-clip 10, or check the rewards for NaN"
+                "last checkpoint holds the weights before it). Lower lr, use the huber loss "
+                "with grad_clip=10, or check the rewards for NaN"
             )
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
