@@ -17,6 +17,7 @@ import pytest
 pytest.importorskip("syllabus")
 torch = pytest.importorskip("torch")
 pytest.importorskip("pymunk")
+pytest.importorskip("dlmkit.envs.syllabus")  # before syllabus: it keeps numpy's error state
 
 from syllabus.core import GymnasiumSyncWrapper, make_multiprocessing_curriculum  # noqa: E402
 from syllabus.curricula import DomainRandomization  # noqa: E402
@@ -303,3 +304,15 @@ def test_the_trainer_plays_the_maps_and_bands_syllabus_picks_and_resumes(maps, t
     )
     assert resumed.episode == 8
     assert sum(len(o) for o in resumed.curriculum.evaluator.state()) == 8
+
+
+def test_importing_syllabus_through_dlmkit_leaves_numpys_error_state_alone():
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np; before = np.geterr(); import dlmkit.rl.syllabus; "
+        "import syllabus.curricula; assert np.geterr() == before, np.geterr()"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-500:]

@@ -50,12 +50,19 @@ from typing import Any
 
 import gymnasium
 import numpy as np
-from syllabus.core import Evaluator, GymnasiumEvaluationWrapper, TaskWrapper
-from syllabus.curricula import Learnability as SyllabusLearnability
-from syllabus.task_space import MultiDiscreteTaskSpace
 
 from ..curriculum.base import LAYERS, MODES, Band, check_choice, check_fraction, check_int
 from ..errors import CheckpointError, ConfigError
+
+_NUMPY_ERRORS = np.geterr()
+from syllabus.core import Curriculum as SyllabusBase  # noqa: E402, F401  (for dlmkit.rl.syllabus)
+from syllabus.core import Evaluator, GymnasiumEvaluationWrapper, TaskWrapper  # noqa: E402
+from syllabus.curricula import Learnability as SyllabusLearnability  # noqa: E402
+from syllabus.task_space import MultiDiscreteTaskSpace  # noqa: E402
+
+# syllabus.curricula's PLR sampler calls np.seterr(all="raise") when it is imported, which
+# would turn every harmless floating-point flag of the process (GEOS raises some) into an error
+np.seterr(**_NUMPY_ERRORS)
 
 __all__ = [
     "MapBands",

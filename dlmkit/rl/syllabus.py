@@ -33,8 +33,6 @@ from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
-from syllabus.core import Curriculum as SyllabusBase
-from syllabus.curricula import Learnability as SyllabusLearnability
 
 from ..curriculum.base import (
     LAYERS,
@@ -47,10 +45,12 @@ from ..curriculum.base import (
     pack_state,
     unpack_state,
 )
-from ..envs.syllabus import (
+from ..envs.syllabus import (  # first: it imports Syllabus with numpy's error state kept
     GreedyEvaluator,
     Learnability,
     MapBands,
+    SyllabusBase,
+    SyllabusLearnability,
     TrainingOutcomes,
     float_array,
 )
