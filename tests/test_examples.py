@@ -63,3 +63,12 @@ def test_syllabus_learnability_picks_the_map_and_band_of_each_episode():
     assert len(table) == 12 and len({row[:13] for row in table}) == 4
     probabilities = [float(row.split()[-1]) for row in table]
     assert abs(sum(probabilities) - 1) < 0.01 and max(probabilities) > 1 / 12
+
+
+def test_any_map_pushes_with_the_shipped_generalist_on_a_map_it_never_trained_on():
+    pytest.importorskip("torch")
+    r = run("any_map.py", ROOT / "examples" / "maps" / "nav2" / "depot.yaml", "--goal", 5, 7.5)
+    assert r.returncode == 0, r.stderr
+    assert "sensing observation" in r.stdout
+    assert sum(line.startswith("episode ") for line in r.stdout.splitlines()) == 2
+    assert "/2 pushed to the goal" in r.stdout

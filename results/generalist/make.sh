@@ -33,6 +33,12 @@ for s in $SEEDS; do
 done
 
 python "$HERE"/transfer.py "$RUNS"/transfer --heldout "$RUNS"/heldout --runs "${runs[@]}"
-cp "$RUNS"/transfer/{rows.csv,summary.json,table.md} "$HERE"/
-python "$HERE"/figure.py "$HERE"/summary.json -o "$HERE"/transfer.png
-echo "wrote $HERE: rows.csv, summary.json, table.md, transfer.png"
+cp "$RUNS"/transfer/rows.csv "$HERE"/rows.csv
+cp "$RUNS"/transfer/summary.json "$HERE"/transfer.json
+cp "$RUNS"/transfer/table.md "$HERE"/table.md
+python "$HERE"/figure.py "$HERE"/transfer.json -o "$HERE"/transfer.png
+# the shipped policy: the DR arm with the sensing observation, seed 0
+cp "$RUNS"/dr-sense-s0/{policy.pt,config.json,log.csv,summary.json} "$HERE"/
+dlmkit render examples/maps/nav2/depot.yaml --goal 5 7.5 --policy "$HERE"/policy.pt --seed 2 \
+    --dlm --every 2 --size 640 -o "$HERE"/depot.gif
+echo "wrote $HERE: rows.csv, transfer.json, table.md, transfer.png, the policy, depot.gif"
