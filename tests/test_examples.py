@@ -69,6 +69,6 @@ def test_any_map_pushes_with_the_shipped_generalist_on_a_map_it_never_trained_on
     pytest.importorskip("torch")
     r = run("any_map.py", ROOT / "examples" / "maps" / "nav2" / "depot.yaml", "--goal", 5, 7.5)
     assert r.returncode == 0, r.stderr
-    assert "sensing observation" in r.stdout
+    assert "geodesic observation" in r.stdout
     assert sum(line.startswith("episode ") for line in r.stdout.splitlines()) == 2
     assert "/2 pushed to the goal" in r.stdout
