@@ -26,7 +26,6 @@ it was. Syllabus has no state API: the state saves ``Learnability``'s attributes
 
 from __future__ import annotations
 
-import os
 import warnings
 from collections.abc import Mapping
 from contextlib import contextmanager
@@ -35,11 +34,8 @@ from typing import Any
 import numpy as np
 
 from ..curriculum.base import (
-    LAYERS,
-    MODES,
     Band,
-    check_choice,
-    check_epsilon,
+    CurriculumBase,
     check_int,
     linear_epsilon,
     pack_state,
@@ -71,7 +67,7 @@ _LEARNABILITY_STATE = (
 )
 
 
-class SyllabusCurriculum:
+class SyllabusCurriculum(CurriculumBase):
     """A Syllabus curriculum over (map, band) tasks, as a dlmkit curriculum.
 
     Before each episode, :meth:`band` and :meth:`next_map` (in either order) read one task the
@@ -110,16 +106,11 @@ class SyllabusCurriculum:
     ):
         _check_curriculum(curriculum, tasks)
         self.curriculum, self.tasks = curriculum, tasks
-        self.layer = check_choice(layer, LAYERS, "layer")
-        self.mode = check_choice(mode, MODES, "mode")
-        self.max_episodes = None if max_episodes is None else check_int(max_episodes, "episodes")
-        self.epsilon = check_epsilon(epsilon)
+        super().__init__(layer, mode, epsilon, max_episodes)
         self.epsilon_episodes = check_int(epsilon_episodes, "epsilon_episodes")
         self._np_state = np.random.RandomState(seed).get_state()
         self._pending: list[list] = []  # [task, band read, map read] handed out, not reported
-        self._episode = 0
         self._warned = False
-        self.owner_pid = os.getpid()  # lets a wrapper notice a copy in another process
 
     # -- drawing --------------------------------------------------------------------------
 
@@ -233,18 +224,6 @@ class SyllabusCurriculum:
     def stage(self) -> int:
         """The most probable task."""
         return int(np.argmax(self.probabilities()))
-
-    @property
-    def episode(self) -> int:
-        return self._episode
-
-    @property
-    def episodes(self) -> int | None:
-        return self.max_episodes
-
-    @property
-    def done(self) -> bool:
-        return self.max_episodes is not None and self._episode >= self.max_episodes
 
     def exploration(self) -> float:
         return linear_epsilon(self._episode, self.epsilon_episodes, *self.epsilon)
