@@ -57,10 +57,10 @@ def test_run_configs_saved_before_the_env_config_load_as_they_were(path):
     assert all(now[k] == EnvConfig().to_dict()[k] for k in added & env_added)
     assert all(now[k] is None for k in added & map_added)
     assert all(now[k] == DQNConfig().to_dict()[k] for k in added & run_added)
-    env = cfg.env_config()
+    env = json.loads(json.dumps(cfg.env_config().to_dict()))  # as JSON: tuples read as lists
     for k, v in saved.items():
         if k in EnvConfig.names():
-            assert getattr(env, k) == (tuple(v) if isinstance(v, list) else v), k
+            assert env[k] == v, k
 
 
 def test_a_shipped_policy_file_still_loads_with_its_env_settings():
