@@ -148,7 +148,7 @@ OBSERVATIONS: dict[str, Observation] = {
         ),
         SensingObservation(
             "sensing",
-            "the geodesic floats, the range gaps and the route ahead: for maps never seen",
+            "the geodesic floats, the range gaps and the route ahead",
             SensingOptions(),
         ),
     )
