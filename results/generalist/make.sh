@@ -25,7 +25,7 @@ train() {
             --epsilon-source run --epsilon-episodes 600 --threads 1 --no-progress --out "$out"
     fi
 }
-arms=("dr-geo geodesic NC" "dr-sense sensing NC" "mlrn-sense sensing MLRN")
+arms=("mlrn-geo geodesic MLRN" "dr-geo geodesic NC" "dr-sense sensing NC" "mlrn-sense sensing MLRN")
 late=() early=()
 for s in $SEEDS; do
     for arm in "${arms[@]}"; do
@@ -47,8 +47,8 @@ cp "$RUNS"/transfer/rows.csv "$HERE"/rows.csv
 cp "$RUNS"/transfer/summary.json "$HERE"/transfer.json
 cp "$RUNS"/transfer/table.md "$HERE"/table.md
 python "$HERE"/figure.py "$HERE"/transfer.json -o "$HERE"/transfer.png
-# the shipped policy: the DR arm with the geodesic observation, seed 0 (the best arm)
-cp "$RUNS"/dr-geo-s0/{policy.pt,config.json,log.csv,summary.json} "$HERE"/
-dlmkit render examples/maps/nav2/depot.yaml --goal 5 7.5 --policy "$HERE"/policy.pt --seed 2 \
+# the shipped policy: MLRN with the geodesic observation, seed 0 (the one arm on every target)
+cp "$RUNS"/mlrn-geo-s0/{policy.pt,config.json,log.csv,summary.json} "$HERE"/
+dlmkit render examples/maps/nav2/depot.yaml --goal 5 7.5 --policy "$HERE"/policy.pt --seed 9 \
     --dlm --every 2 --size 640 -o "$HERE"/depot.gif
 echo "wrote $HERE: rows.csv, transfer.json, table.md, transfer.png, the policy, depot.gif"
