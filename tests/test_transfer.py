@@ -4,8 +4,6 @@ against hand computations."""
 
 from __future__ import annotations
 
-import math
-
 import pytest
 
 from dlmkit.errors import ConfigError
@@ -34,8 +32,11 @@ def test_the_summary_figures_match_a_hand_computation():
     arm = s["arms"]["a"]
     assert arm["seeds"] == ["0", "1"]
     m, lo, hi = arm["figures"]["hall"]
-    assert m == pytest.approx(0.8) and lo < 0.8 < hi  # t interval of 0.7 and 0.9
-    assert hi - m == pytest.approx(12.706205 * 0.1 / math.sqrt(2) * math.sqrt(2), rel=1e-6)
+    # the t interval of 0.7 and 0.9 is 0.8 ± 12.706 * 0.1: cut to the rates' [0, 1]
+    assert m == pytest.approx(0.8) and (lo, hi) == (0.0, 1.0)
+    m, lo, hi = arm["figures"]["family:rooms"]  # 0.45 and 0.5: 0.475 ± 12.706 * 0.025
+    assert m == pytest.approx(0.475)
+    assert hi - m == pytest.approx(12.706205 * 0.025, rel=1e-6) and m - lo == pytest.approx(hi - m)
 
 
 def test_paired_differences_use_the_shared_seeds_only():

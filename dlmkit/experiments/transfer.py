@@ -205,11 +205,12 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return {"policies": policies, "arms": arms}
 
 
-def _interval(values: list[float]) -> list[float | None]:
+def _interval(values: list[float], low: float = 0.0, high: float = 1.0) -> list[float | None]:
+    """Mean and 95 % t interval, cut to [low, high] (rates and SPLs lie in [0, 1])."""
     if len(values) < 2:
         return [_mean(values), None, None]
     m, half = mean_interval(values)
-    return [m, m - half, m + half]
+    return [m, max(low, m - half), min(high, m + half)]
 
 
 def paired(rows: list[dict[str, Any]], a: str, b: str, figure: str = "generated"):
@@ -229,4 +230,4 @@ def paired(rows: list[dict[str, Any]], a: str, b: str, figure: str = "generated"
     seeds = sorted({s for arm, s in by if arm == a} & {s for arm, s in by if arm == b})
     if not seeds:
         raise ConfigError(f"paired: arms {a!r} and {b!r} share no training seed")
-    return tuple(_interval([by[(a, s)] - by[(b, s)] for s in seeds]))
+    return tuple(_interval([by[(a, s)] - by[(b, s)] for s in seeds], -1.0, 1.0))
