@@ -31,17 +31,21 @@ object: {{rect: {{size: [0.6, 0.4]}}}}
 """
 
 
+def write_two_maps(folder, second: str = "b"):
+    """Two tiny map files, ``a.yaml`` and ``SECOND.yaml``, in a new ``folder``; the folder."""
+    folder.mkdir()
+    (folder / "a.yaml").write_text(A.format(name="a", w=4, cx=1.6, gx=3.4))
+    (folder / f"{second}.yaml").write_text(A.format(name="b", w=5, cx=2.5, gx=0.6))
+    return folder
+
+
 @pytest.fixture(scope="module")
 def shared(tmp_path_factory):
     """Two tiny map files in a folder, and a DLM cache of their own (built once)."""
     root = tmp_path_factory.mktemp("many")
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("DLMKIT_CACHE", str(root / "cache"))
-        folder = root / "maps"
-        folder.mkdir()
-        (folder / "a.yaml").write_text(A.format(name="a", w=4, cx=1.6, gx=3.4))
-        (folder / "b.yaml").write_text(A.format(name="b", w=5, cx=2.5, gx=0.6))
-        yield folder
+        yield write_two_maps(root / "maps")
 
 
 @pytest.fixture

@@ -102,13 +102,10 @@ def test_on_the_real_trainer_it_chooses_each_episodes_map_and_resumes_exactly(
     pytest.importorskip("torch")
     pytest.importorskip("pymunk")
     from dlmkit.rl.trainer import train
-    from tests.test_many_maps import A, config, rows
+    from tests.test_many_maps import config, rows, write_two_maps
 
     monkeypatch.setenv("DLMKIT_CACHE", str(tmp_path / "cache"))
-    folder = tmp_path / "maps"
-    folder.mkdir()
-    (folder / "a.yaml").write_text(A.format(name="a", w=4, cx=1.6, gx=3.4))
-    (folder / "b.yaml").write_text(A.format(name="b", w=5, cx=2.5, gx=0.6))
+    folder = write_two_maps(tmp_path / "maps")
     cfg = config(folder, curriculum="MLRN", episodes=9)
     train(cfg, tmp_path / "whole")
     log = rows(tmp_path / "whole")

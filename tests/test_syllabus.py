@@ -38,16 +38,7 @@ from dlmkit.rl.settings import setting  # noqa: E402
 from dlmkit.rl.starts import ManyMapsTask  # noqa: E402
 from dlmkit.rl.syllabus import SyllabusCurriculum  # noqa: E402
 from dlmkit.rl.trainer import train  # noqa: E402
-
-MAP = """version: 1
-name: {name}
-resolution: 0.1
-boundary: {{rect: [0, 0, {w}, 2.5]}}
-obstacles: [{{circle: {{center: [{cx}, 1.0], radius: 0.3}}}}]
-goal: [{gx}, 1.25]
-robot: {{radius: 0.15}}
-object: {{rect: {{size: [0.6, 0.4]}}}}
-"""
+from tests.test_many_maps import write_two_maps  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -56,9 +47,7 @@ def maps(tmp_path_factory):
     root = tmp_path_factory.mktemp("syllabus")
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("DLMKIT_CACHE", str(root / "cache"))
-        (root / "maps").mkdir()
-        (root / "maps" / "a.yaml").write_text(MAP.format(name="a", w=4, cx=1.6, gx=3.4))
-        (root / "maps" / "b.yaml").write_text(MAP.format(name="b", w=5, cx=2.5, gx=0.6))
+        write_two_maps(root / "maps")
         yield root / "maps"
 
 

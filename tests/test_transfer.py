@@ -54,13 +54,10 @@ def test_a_real_policy_and_the_scripted_pusher_on_map_files_resume_where_they_st
     pytest.importorskip("torch")
     pytest.importorskip("pymunk")
     from dlmkit.rl.trainer import train
-    from tests.test_many_maps import A, config
+    from tests.test_many_maps import config, write_two_maps
 
     monkeypatch.setenv("DLMKIT_CACHE", str(tmp_path / "cache"))
-    folder = tmp_path / "maps"
-    folder.mkdir()
-    (folder / "a.yaml").write_text(A.format(name="a", w=4, cx=1.6, gx=3.4))
-    (folder / "rooms-s9-0000.yaml").write_text(A.format(name="r", w=5, cx=2.5, gx=0.6))
+    folder = write_two_maps(tmp_path / "maps", second="rooms-s9-0000")
     train(config(folder, episodes=4), tmp_path / "run")
     maps = [TestMap(str(folder / "a.yaml")), TestMap(str(folder / "rooms-s9-0000.yaml"), "rooms")]
     rows_path = tmp_path / "rows.csv"
