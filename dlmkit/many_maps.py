@@ -38,7 +38,7 @@ from .errors import ConfigError
 from .maps import Map
 from .task import Band, OneMap, Pose, Task
 
-__all__ = ["MapRef", "ManyMaps", "resolve_maps"]
+__all__ = ["MapRef", "ManyMaps", "build_dlms", "resolve_maps"]
 
 _SUFFIXES = (".yaml", ".yml")
 _GLOB = set("*?[")
@@ -112,6 +112,72 @@ def resolve_maps(specs: Sequence[str], overrides: Mapping[str, Any] | None = Non
             load_map(f, **dict(overrides or {}))  # raises MapError naming the file
             refs.append(MapRef(path=str(f)))
     return refs
+
+
+def build_dlms(
+    refs: Sequence[MapRef],
+    *,
+    wall_band: float,
+    overrides: Mapping[str, Any] | None = None,
+    jobs: int = 1,
+    root: str | Path | None = None,
+    report: Any = None,
+) -> None:
+    """Make every map of ``refs`` and keep its DLM in the on-disk cache, as a run on these
+    maps would, on ``jobs`` processes: a run that follows then reads every DLM from disk.
+
+    Parameters
+    ----------
+    refs : sequence of MapRef
+        The maps (:func:`resolve_maps`).
+    wall_band : float
+        The DLM's wall band (the run's ``wall_band``; part of the cache key).
+    overrides : mapping, optional
+        ``goal``, ``object``, ``robot`` of :func:`~dlmkit.maps.load_map` for the files.
+    jobs : int
+        Worker processes.
+    root : path, optional
+        The cache folder (default :func:`dlmkit.cache.cache_dir`).
+    report : callable, optional
+        Called as ``report(done, total)`` as the maps are made.
+
+    Raises
+    ------
+    MapError
+        For a map that cannot be made (the error names it); the maps before it are kept.
+    """
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    from .cache import cache_dir
+
+    folder = str(cache_dir() if root is None else root)
+    jobs = max(int(jobs), 1)
+    work = [(folder, ref, dict(overrides or {}), {"wall_band": wall_band}) for ref in refs]
+    with ProcessPoolExecutor(jobs, mp_context=get_context("spawn")) as pool:
+        try:
+            for done, _ in enumerate(pool.map(_build_one, work, chunksize=4), 1):
+                if report is not None:
+                    report(done, len(work))
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+
+
+def _build_one(job: tuple) -> None:
+    """A worker's job: one map made and its DLM in the cache folder."""
+    from .cache import DlmCache
+
+    root, ref, overrides, options = job
+    cache = DlmCache(root, max_entries=1)
+    if ref.path is None:
+        from .families import generate_map_and_dlm
+
+        generate_map_and_dlm(ref.family, ref.seed, ref.index, cache=cache, **options)
+    else:
+        from .maps import load_map
+
+        cache.get(load_map(ref.path, **overrides), **options)
 
 
 class ManyMaps:

@@ -171,3 +171,31 @@ def test_cache_folder_and_the_command(tmp_path, monkeypatch):
     r = run_cli("cache", "--clear")
     assert r.returncode == 0 and "deleted 1 files" in r.stdout
     assert DlmCache().info().disk_entries == 0
+
+
+def test_build_fills_the_cache_that_a_many_maps_run_reads(tmp_path, monkeypatch):
+    from dlmkit.env_config import EnvConfig
+    from dlmkit.many_maps import ManyMaps, resolve_maps
+
+    monkeypatch.setenv("DLMKIT_CACHE", str(tmp_path / "c"))
+    room_file = tmp_path / "room.yaml"
+    room_file.write_text(
+        "version: 1\nname: room\nresolution: 0.05\nboundary: {rect: {center: [2, 1.5], "
+        "size: [4, 3]}}\ngoal: [3.2, 1.5]\n"
+    )
+    specs = ["rooms:2@5", str(room_file)]
+    r = run_cli("cache", "--build", *specs, "--jobs", "2")
+    assert r.returncode == 0, r.stderr
+    assert "3 maps ready, 3 DLMs built" in r.stdout and "on 2 processes" in r.stdout
+    # a run on the same maps (the tuned wall band) finds every DLM on disk and builds none
+    run = ManyMaps(resolve_maps(specs), EnvConfig(wall_band=0.3), ahead=0, cache=DlmCache())
+    for i in range(3):
+        m = run.map(i)
+        built = build_dlm(m, wall_band=0.3).total
+        assert np.array_equal(run.dlm_of(m).total, built, equal_nan=True)
+    assert DlmCache().info().disk_entries == 3
+    again = run_cli("cache", "--build", *specs, "--jobs", "1")
+    assert again.returncode == 0 and "3 maps ready, 0 DLMs built" in again.stdout
+    bad = run_cli("cache", "--build", "boxes:2@1")
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+    assert "boxes" in bad.stderr and "Traceback" not in bad.stderr

@@ -34,20 +34,26 @@ _BUILTIN = "or a built-in map: warehouse (the paper's) or room (4 x 3 m, for qui
 
 
 def add_map_arguments(
-    parser: argparse.ArgumentParser, *, positional: bool = True, map_help: str | None = None
+    parser: argparse.ArgumentParser,
+    *,
+    positional: bool | None = True,
+    map_help: str | None = None,
 ) -> None:
     """Add the map options to a command's parser.
 
     Parameters
     ----------
     parser : argparse.ArgumentParser
-    positional : bool
+    positional : bool or None
         The map as the command's first argument ``MAP`` (dlm, sample, render), or as the option
-        ``--map`` (train, table4, eval), which also takes a built-in map's name.
+        ``--map`` (train, table4, eval), which also takes a built-in map's name; None: no map
+        argument, only the options for the maps a command names otherwise (cache).
     map_help : str, optional
         The help of ``--map`` (default: the map of the run, the warehouse when not given).
     """
-    if positional:
+    if positional is None:
+        pass
+    elif positional:
         parser.add_argument(
             "map", metavar="MAP", help="map file: dlmkit YAML or ROS map_server YAML"
         )
