@@ -39,6 +39,13 @@ def test_the_summary_figures_match_a_hand_computation():
     assert hi - m == pytest.approx(12.706205 * 0.025, rel=1e-6) and m - lo == pytest.approx(hi - m)
 
 
+def test_a_policy_tested_on_named_maps_only_has_no_generated_figures():
+    s = summarise(_rows([("depot-nc-s0", "", "depot", 6), ("depot-nc-s1", "", "depot", 8)]))
+    assert s["policies"]["depot-nc-s0"] == {"generated_maps": 0, "depot": 0.6}
+    assert s["arms"]["depot-nc"]["figures"]["depot"][0] == pytest.approx(0.7)
+    assert "generated" not in s["arms"]["depot-nc"]["figures"]
+
+
 def test_paired_differences_use_the_shared_seeds_only():
     rates = [("a-s0", "rooms", "r", 8), ("a-s1", "rooms", "r", 6), ("a-s2", "rooms", "r", 9)]
     rates += [("b-s0", "rooms", "r", 5), ("b-s1", "rooms", "r", 5)]

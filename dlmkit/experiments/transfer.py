@@ -160,13 +160,12 @@ def read_rows(rows_path: str | Path) -> list[dict[str, Any]]:
 
 def _policy_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     gen = sorted(r["rate"] for r in rows if r["family"])
-    worst = gen[: max(1, math.ceil(len(gen) / 10))] if gen else []
-    out: dict[str, Any] = {
-        "generated_maps": len(gen),
-        "generated": sum(gen) / len(gen) if gen else math.nan,
-        "worst_10": sum(worst) / len(worst) if worst else math.nan,
-        "spl": _mean([r["spl"] for r in rows if r["family"]]),
-    }
+    out: dict[str, Any] = {"generated_maps": len(gen)}
+    if gen:  # a map's specialist is tested on its map alone
+        worst = gen[: max(1, math.ceil(len(gen) / 10))]
+        out["generated"] = sum(gen) / len(gen)
+        out["worst_10"] = sum(worst) / len(worst)
+        out["spl"] = _mean([r["spl"] for r in rows if r["family"]])
     for r in rows:
         if not r["family"]:
             out[r["map"]] = r["rate"]

@@ -3,6 +3,7 @@
 
     python results/generalist/transfer.py OUT --heldout DIR --runs LABEL=RUN_DIR ... \\
         [--episodes 10] [--references scripted field] [--named-episodes 100]
+    python results/generalist/transfer.py OUT --runs depot-nc-s0=RUN --named depot  # one map
     python results/generalist/transfer.py OUT --merge DIR ...   # the rows of several tests
 
 A label ARM-sSEED puts a run in arm ARM with training seed SEED (intervals over seeds).
@@ -65,6 +66,13 @@ def main(argv=None) -> None:
     p.add_argument("--episodes", type=int, default=10, help="starts per held-out map")
     p.add_argument("--named-episodes", type=int, default=100, help="starts per named map")
     p.add_argument("--references", nargs="*", default=["scripted", "field"])
+    p.add_argument(
+        "--named",
+        nargs="*",
+        default=[Path(f).stem for f, _ in NAMED],
+        metavar="NAME",
+        help="the named maps to test on (default: all; none: --named with no name)",
+    )
     p.add_argument("--seed", type=int, default=12345)
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -74,11 +82,12 @@ def main(argv=None) -> None:
         lines = parts[0][:1] + [line for part in parts for line in part[1:]]
         rows.write_text("\n".join(lines) + "\n")
         return write(args.out, rows)
-    if args.heldout is None or not args.runs:
-        p.error("--heldout and --runs are needed (or --merge)")
+    if not args.runs:
+        p.error("--runs is needed (or --merge)")
     policies = dict(r.split("=", 1) for r in args.runs)
-    named = [TestMap(str(ROOT / f), "", changes) for f, changes in NAMED]
-    held = [TestMap(str(f), f.stem.split("-")[0]) for f in sorted(args.heldout.glob("*.yaml"))]
+    named = [TestMap(str(ROOT / f), "", c) for f, c in NAMED if Path(f).stem in args.named]
+    found = sorted(args.heldout.glob("*.yaml")) if args.heldout else []
+    held = [TestMap(str(f), f.stem.split("-")[0]) for f in found]
     common = dict(references=args.references, seed=args.seed, log=lambda s: print(s, flush=True))
     play_maps(policies, named, rows, episodes=args.named_episodes, **common)
     play_maps(policies, held, rows, episodes=args.episodes, **common)
