@@ -152,7 +152,7 @@ def build_dlms(
     from .cache import cache_dir
 
     folder = str(cache_dir() if root is None else root)
-    jobs = max(int(jobs), 1)
+    jobs = min(max(int(jobs), 1), max(len(refs), 1))
     work = [(folder, ref, dict(overrides or {}), {"wall_band": wall_band}) for ref in refs]
     with ProcessPoolExecutor(jobs, mp_context=get_context("spawn")) as pool:
         try:

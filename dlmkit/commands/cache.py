@@ -91,13 +91,13 @@ def _build(args: argparse.Namespace, cache) -> int:
         refs,
         wall_band=args.wall_band,
         overrides=overrides,
-        jobs=min(args.jobs, len(refs)),
+        jobs=args.jobs,
         root=cache.root,
         report=report,
     )
-    info = cache.info()
+    info, n = cache.info(), min(args.jobs, len(refs))
     print(
         f"{info.root}: {len(refs)} maps ready, {info.disk_entries - before} DLMs built, "
-        f"{(time.perf_counter() - t) / 60:.1f} min on {min(args.jobs, len(refs))} processes"
+        f"{time.perf_counter() - t:.1f} s on {n} process{'es' if n > 1 else ''}"
     )
     return 0
