@@ -271,3 +271,55 @@ def test_paired_cuts_an_interval_at_zero_as_table4_does(tmp_path):
     assert rows["NC"]["seed_ci"][0] == 0.0 and rows["PP1"]["seed_ci"][1] == 1.0
     assert f"| NC | 0, 0, 30 | 0.050 [0.00, {rows['NC']['seed_ci'][1]:.2f}] |" in r.stdout
     assert f"| PP1 | 200, 200, 170 | 0.950 [{rows['PP1']['seed_ci'][0]:.2f}, 1.00] |" in r.stdout
+
+
+def _transfer_rows(path: Path, rates: dict[str, dict[str, int]]) -> None:
+    """A rows.csv of the generalist's test: policy -> map -> successes of 10 (a map with a
+    family prefix is a held-out one)."""
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["policy", "arm", "seed", "map", "family", "successes", "episodes", "spl"])
+        for policy, maps in rates.items():
+            arm, _, seed = policy.rpartition("-s")
+            for m, k in maps.items():
+                family = m.split("-")[0] if "-" in m else ""
+                w.writerow([policy, arm, seed, m, family, k, 10, k / 20])
+
+
+def test_generalist_merge_pairs_arms_by_seed_and_draws_specialists_as_marks(tmp_path):
+    held = {f"rooms-s2000-{k:04d}": k for k in range(10)}
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    _transfer_rows(
+        a / "rows.csv",
+        {
+            "mlrn-s0": {**held, "depot": 8},
+            "mlrn-s1": {**{m: min(k + 1, 10) for m, k in held.items()}, "depot": 9},
+            "dr-s0": {**{m: max(k - 1, 0) for m, k in held.items()}, "depot": 6},
+        },
+    )
+    _transfer_rows(b / "rows.csv", {"dr-s1": {**held, "depot": 7}, "spec-s0": {"depot": 5}})
+    script = ROOT / "results" / "generalist" / "transfer.py"
+    out = tmp_path / "merged"
+    r = subprocess.run(
+        [sys.executable, script, out, "--merge", a, b, "--paired", "mlrn:dr"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    m, lo, hi = summary["paired"]["mlrn-dr"]["generated"]
+    # seed 0: +0.1 on 9 of 10 maps (map 0 is 0 for both) -> +0.09; seed 1: +0.1 on every map
+    assert m == pytest.approx(0.095) and lo < 0.09 and hi > 0.1
+    assert summary["paired"]["mlrn-dr"]["depot"][0] == pytest.approx((0.2 + 0.2) / 2)
+    assert "mlrn − dr" in (out / "table.md").read_text()
+    assert "generated" not in summary["arms"]["spec"]["figures"]  # tested on its map alone
+    fig = tmp_path / "t.png"
+    r = subprocess.run(
+        [sys.executable, script.with_name("figure.py"), out / "summary.json", "-o", fig],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0 and fig.stat().st_size > 0, r.stderr

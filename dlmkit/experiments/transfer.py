@@ -224,9 +224,9 @@ def paired(rows: list[dict[str, Any]], a: str, b: str, figure: str = "generated"
     pol = summarise(rows)["policies"]
     by = {}
     for label, figures in pol.items():
-        arm, s = _arm_seed(label)
-        by[(arm, s)] = figures[figure]
+        if figure in figures:  # a specialist has no held-out figures
+            by[_arm_seed(label)] = figures[figure]
     seeds = sorted({s for arm, s in by if arm == a} & {s for arm, s in by if arm == b})
     if not seeds:
-        raise ConfigError(f"paired: arms {a!r} and {b!r} share no training seed")
+        raise ConfigError(f"paired: arms {a!r} and {b!r} share no training seed on {figure}")
     return tuple(_interval([by[(a, s)] - by[(b, s)] for s in seeds], -1.0, 1.0))

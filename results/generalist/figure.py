@@ -13,7 +13,8 @@ import json
 from pathlib import Path
 
 #: Specialists: tuned NC with the path-length field trained on that map alone, mean test
-#: success over seeds (docs/experiments.md: the warehouse 5 seeds, the hall 8).
+#: success over seeds (docs/experiments.md: the warehouse 5 seeds, the hall 8). An arm of the
+#: summary tested on named maps only (no held-out figures) is a specialist too.
 SPECIALISTS = {"warehouse": 0.89, "hall": 0.845}
 
 
@@ -27,7 +28,12 @@ def main(argv=None) -> None:
     p.add_argument("summary", type=Path)
     p.add_argument("-o", "--output", type=Path, required=True)
     args = p.parse_args(argv)
-    arms = json.loads(args.summary.read_text())["arms"]
+    every = json.loads(args.summary.read_text())["arms"]
+    arms = {k: a for k, a in every.items() if "generated" in a["figures"]}
+    specialists = dict(SPECIALISTS)
+    for a in every.values():
+        if "generated" not in a["figures"]:
+            specialists.update({k: v[0] for k, v in a["figures"].items() if k != "generated_maps"})
     first = next(iter(arms.values()))["figures"]
     fams = sorted(k for k in first if k.startswith("family:"))
     cols = ["generated", "worst_10", *fams, "warehouse", "hall", "depot"]
@@ -49,7 +55,7 @@ def main(argv=None) -> None:
             ],
         ]
         ax.bar(xs, ms, width, yerr=err, capsize=2, label=f"{name} ({len(a['seeds'])})")
-    for name, rate in SPECIALISTS.items():
+    for name, rate in specialists.items():
         i = cols.index(name)
         ax.plot([i - 0.45, i + 0.45], [rate, rate], "k--", lw=1)
     ax.set_xticks(range(len(cols)), labels, rotation=20)

@@ -4,7 +4,7 @@
     python results/generalist/transfer.py OUT --heldout DIR --runs LABEL=RUN_DIR ... \\
         [--episodes 10] [--references scripted field] [--named-episodes 100]
     python results/generalist/transfer.py OUT --runs depot-nc-s0=RUN --named depot  # one map
-    python results/generalist/transfer.py OUT --merge DIR ...   # the rows of several tests
+    python results/generalist/transfer.py OUT --merge DIR ... [--paired A:B ...]  # tests together
 
 A label ARM-sSEED puts a run in arm ARM with training seed SEED (intervals over seeds).
 """
@@ -63,6 +63,13 @@ def main(argv=None) -> None:
         metavar="DIR",
         help="summarise the rows.csv of these folders together (tests run apart)",
     )
+    p.add_argument(
+        "--paired",
+        nargs="*",
+        default=[],
+        metavar="A:B",
+        help="with --merge: arm A minus arm B on the main figures, paired by training seed",
+    )
     p.add_argument("--episodes", type=int, default=10, help="starts per held-out map")
     p.add_argument("--named-episodes", type=int, default=100, help="starts per named map")
     p.add_argument("--references", nargs="*", default=["scripted", "field"])
@@ -81,7 +88,7 @@ def main(argv=None) -> None:
         parts = [(d / "rows.csv").read_text().splitlines() for d in args.merge]
         lines = parts[0][:1] + [line for part in parts for line in part[1:]]
         rows.write_text("\n".join(lines) + "\n")
-        return write(args.out, rows)
+        return write(args.out, rows, args.paired)
     if not args.runs:
         p.error("--runs is needed (or --merge)")
     policies = dict(r.split("=", 1) for r in args.runs)
@@ -94,13 +101,51 @@ def main(argv=None) -> None:
     write(args.out, rows)
 
 
-def write(out: Path, rows: Path) -> None:
+#: The figures compared between arms, paired by training seed.
+PAIRED_FIGURES = ("generated", "worst_10", "warehouse", "hall", "depot")
+
+
+def paired_table(rows: list[dict], pairs: list[str]) -> tuple[dict, str]:
+    """Arm A minus arm B on each figure, paired by training seed, for each ``A-B`` of
+    ``pairs``: the JSON part and the markdown table (points)."""
+    from dlmkit.errors import ConfigError
+    from dlmkit.experiments.transfer import paired
+
+    out, lines = {}, ["| A − B (points) | " + " | ".join(PAIRED_FIGURES) + " |"]
+    lines.append("|" + "---|" * (len(PAIRED_FIGURES) + 1))
+    for pair in pairs:
+        a, b = pair.split(":")
+        diffs = {}
+        for f in PAIRED_FIGURES:
+            try:
+                diffs[f] = paired(rows, a, b, f)
+            except ConfigError:  # a figure one of the arms was not tested on
+                continue
+        out[f"{a}-{b}"] = diffs
+        cells = []
+        for f in PAIRED_FIGURES:
+            if f not in diffs:
+                cells.append("")
+                continue
+            m, lo, hi = diffs[f]
+            cells.append(
+                f"{100 * m:+.1f}" + ("" if lo is None else f" [{100 * lo:+.1f}, {100 * hi:+.1f}]")
+            )
+        lines.append(f"| {a} − {b} | " + " | ".join(cells) + " |")
+    return out, "\n".join(lines) + "\n"
+
+
+def write(out: Path, rows: Path, pairs: list[str] = ()) -> None:
     from dlmkit.experiments.transfer import read_rows, summarise
 
-    summary = summarise(read_rows(rows))
+    read = read_rows(rows)
+    summary, text = summarise(read), table(summarise(read))
+    if pairs:
+        summary["paired"], more = paired_table(read, pairs)
+        text += "\nPaired by training seed, 95 % t intervals over the shared seeds:\n\n" + more
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    (out / "table.md").write_text(table(summary))
-    print(table(summary))
+    (out / "table.md").write_text(text)
+    print(text)
 
 
 if __name__ == "__main__":
