@@ -2,52 +2,79 @@
 # Train the generalist arms on 1000 generated maps, test them unchanged on 200 held-out
 # generated maps and the named maps, and write this folder. Every step resumes: re-running
 # goes on with unfinished runs and untested (policy, map) pairs.
-# RUNS is where the runs go (default runs/generalist); SEEDS the training seeds (default 0).
+# RUNS is where the runs go (default runs/generalist); SEEDS the training seeds (default 0 1 2);
+# the ablation's 50k snapshots are kept for seed 0.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 RUNS=${RUNS:-runs/generalist}
-SEEDS=${SEEDS:-0}
+SEEDS=${SEEDS:-0 1 2}
 HERE=results/generalist
 mkdir -p "$RUNS"
 
 # the held-out maps: 40 of each family, seed 2000 (training draws from all:200@1000)
 [ -d "$RUNS"/heldout ] || dlmkit maps all -n 40 --seed 2000 -o "$RUNS"/heldout -q
+dlmkit cache --build all:200@1000  # every training map's DLM, on every CPU
 
-# one arm to STEPS env steps: NAME OBSERVATION CURRICULUM SEED STEPS; the same ε schedule,
-# updates and step limit for each; a finished run resumed with a larger budget goes on
+# one arm to STEPS env steps: NAME OBSERVATION CURRICULUM SEED STEPS [flags]; the same ε
+# schedule, updates and step limit for each; a finished run resumed with a larger budget goes on
 train() {
-    local out="$RUNS/$1-s$4"
+    local out="$RUNS/$1-s$4" obs=$2 cur=$3 seed=$4 steps=$5
+    shift 5
     if [ -f "$out/checkpoint.pt" ]; then
-        dlmkit train --resume "$out" --env-steps "$5" --no-progress
+        dlmkit train --resume "$out" --env-steps "$steps" --no-progress
     else
-        dlmkit train --maps all:200@1000 --observation "$2" --curriculum "$3" --seed "$4" \
-            --step-limit path --env-steps "$5" --batch-size 256 --train-every 2 \
-            --epsilon-source run --epsilon-episodes 600 --threads 1 --no-progress --out "$out"
+        dlmkit train --maps all:200@1000 --observation "$obs" --curriculum "$cur" --seed "$seed" \
+            --step-limit path --env-steps "$steps" --batch-size 256 --train-every 2 \
+            --epsilon-source run --epsilon-episodes 600 --threads 1 --no-progress --out "$out" "$@"
     fi
 }
 arms=("mlrn-geo geodesic MLRN" "dr-geo geodesic NC" "dr-sense sensing NC" "mlrn-sense sensing MLRN")
-late=() early=()
+late=() early=() specialists=()
 for s in $SEEDS; do
     for arm in "${arms[@]}"; do
         set -- $arm
-        train "$1" "$2" "$3" "$s" 50000  # the ablation's budget: the policy kept at 50k steps
-        mkdir -p "$RUNS/at50k/$1-s$s"
-        [ -f "$RUNS/at50k/$1-s$s/policy.pt" ] ||
-            cp "$RUNS/$1-s$s"/{policy.pt,config.json,summary.json} "$RUNS/at50k/$1-s$s/"
-        train "$1" "$2" "$3" "$s" 120000
-        late+=("$1-s$s=$RUNS/$1-s$s") early+=("${1}50k-s$s=$RUNS/at50k/$1-s$s")
+        if [ "$s" = 0 ]; then
+            train "$1" "$2" "$3" "$s" 50000  # the ablation's budget: the policy kept at 50k steps
+            mkdir -p "$RUNS/at50k/$1-s$s"
+            [ -f "$RUNS/at50k/$1-s$s/policy.pt" ] ||
+                cp "$RUNS/$1-s$s"/{policy.pt,config.json,summary.json} "$RUNS/at50k/$1-s$s/"
+            early+=("${1}50k-s$s=$RUNS/at50k/$1-s$s")
+        fi
+        # seed 2 of mlrn-geo was the timed run on both cores
+        flags=() && [ "$1-s$s" = mlrn-geo-s2 ] && flags=(--threads 2)
+        train "$1" "$2" "$3" "$s" 120000 "${flags[@]}"
+        late+=("$1-s$s=$RUNS/$1-s$s")
     done
+    # Syllabus's Learnability over the same (map, band) tasks, the same settings otherwise
+    python $HERE/syllabus_arm.py "$RUNS/syl-geo-s$s" --seed "$s"
+    late+=("syl-geo-s$s=$RUNS/syl-geo-s$s")
+    # the depot's specialist: the same learner and budget on the depot alone
+    out="$RUNS/depot-nc-s$s"
+    if [ -f "$out/checkpoint.pt" ]; then
+        dlmkit train --resume "$out" --no-progress
+    else
+        dlmkit train --map examples/maps/nav2/depot.yaml --goal 5 7.5 --observation geodesic \
+            --curriculum NC --step-limit path --env-steps 120000 --seed "$s" --batch-size 256 \
+            --train-every 2 --epsilon-source run --epsilon-episodes 600 --threads 1 \
+            --no-progress --out "$out"
+    fi
+    specialists+=("depot-nc-s$s=$out")
 done
+# GS over the many maps (bins of the total DLM pooled over maps, maps uniform), seed 0
+train gs-geo geodesic GS 0 120000
+late+=("gs-geo-s0=$RUNS/gs-geo-s0")
 
 T=$HERE/transfer.py
 python $T "$RUNS"/t120 --heldout "$RUNS"/heldout --runs "${late[@]}"  # with both references
 python $T "$RUNS"/t50k --heldout "$RUNS"/heldout --references --runs "${early[@]}"
-python $T "$RUNS"/transfer --merge "$RUNS"/t120 "$RUNS"/t50k
+python $T "$RUNS"/tdepot --named depot --references --runs "${specialists[@]}"
+python $T "$RUNS"/transfer --merge "$RUNS"/t120 "$RUNS"/t50k "$RUNS"/tdepot \
+    --paired mlrn-geo:dr-geo mlrn-geo:syl-geo syl-geo:dr-geo mlrn-sense:dr-sense
 cp "$RUNS"/transfer/rows.csv "$HERE"/rows.csv
 cp "$RUNS"/transfer/summary.json "$HERE"/transfer.json
 cp "$RUNS"/transfer/table.md "$HERE"/table.md
 python "$HERE"/figure.py "$HERE"/transfer.json -o "$HERE"/transfer.png
-# the shipped policy: MLRN with the geodesic observation, seed 0 (the one arm on every target)
+# the shipped policy: MLRN with the geodesic observation, seed 0
 cp "$RUNS"/mlrn-geo-s0/{policy.pt,config.json,log.csv,summary.json} "$HERE"/
 dlmkit render examples/maps/nav2/depot.yaml --goal 5 7.5 --policy "$HERE"/policy.pt --seed 9 \
     --dlm --every 2 --size 640 -o "$HERE"/depot.gif
