@@ -54,7 +54,10 @@ def main(argv=None) -> None:
                 for m, c in zip(ms, cols, strict=True)
             ],
         ]
-        ax.bar(xs, ms, width, yerr=err, capsize=2, label=f"{name} ({len(a['seeds'])})")
+        colour = plt.cm.tab20(k % 20)  # more arms than the default cycle's 10 colours
+        ax.bar(
+            xs, ms, width, yerr=err, capsize=2, color=colour, label=f"{name} ({len(a['seeds'])})"
+        )
     for name, rate in specialists.items():
         i = cols.index(name)
         ax.plot([i - 0.45, i + 0.45], [rate, rate], "k--", lw=1)
