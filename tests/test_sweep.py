@@ -170,3 +170,16 @@ def test_table4_help_explains_setting_and_shows_no_none_default(capsys):
     assert "--setting {paper,tuned} named DQN settings of every run: tuned" in out
     assert "None]" not in out  # an unset field is explained by its help, not shown as None
     assert "or room (4 x 3 m, for quick probes); default: the warehouse map options" in out
+
+
+def test_all_stands_for_the_papers_rows_beside_other_presets():
+    from dlmkit.commands.table4 import preset_list
+    from dlmkit.curriculum import preset_names
+    from dlmkit.errors import ConfigError
+
+    paper = preset_names(paper_only=True)
+    assert preset_list(["ALL"]) == paper
+    assert preset_list(["all", "GS", "rev", "NC"]) == [*paper, "GS", "REV"]  # each once
+    assert preset_list(["GS", "ALL"]) == ["GS", *paper]
+    with pytest.raises(ConfigError, match="unknown XYZ"):
+        preset_list(["ALL", "XYZ"])

@@ -48,7 +48,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
         nargs="+",
         default=["NC", "PP1"],
         metavar="NAME",
-        help="curriculum presets (ALL: NC, the 24 manual ones, PP1, PP2)",
+        help="curriculum presets (ALL: NC, the 24 manual ones, PP1, PP2; ALL GS REV: those "
+        "and two more)",
     )
     p.add_argument(
         "--seeds", nargs="+", type=int, default=[0, 1, 2], metavar="S", help="seeds of every preset"
@@ -129,20 +130,36 @@ def _add_map_flags(p: argparse.ArgumentParser) -> None:
     )
 
 
-def run(args: argparse.Namespace) -> int:
-    from ..curriculum import preset_names
-    from ..experiments.report import collect, curve_panels, folder_name, write_report
-    from ..rl.settings import config_changes, setting
+def preset_list(given: list[str]) -> list[str]:
+    """The presets named, in order, each once; ``ALL`` stands for the paper's 27 rows where it
+    appears (``ALL GS REV``: the 27, then GS and REV).
 
-    names = [n.upper() for n in args.presets]
-    if names == ["ALL"]:
-        names = preset_names(paper_only=True)
+    Raises
+    ------
+    ConfigError
+        For an unknown name (the message lists the valid ones).
+    """
+    from ..curriculum import preset_names
+
+    names: list[str] = []
+    for n in (n.upper() for n in given):
+        for m in preset_names(paper_only=True) if n == "ALL" else [n]:
+            if m not in names:
+                names.append(m)
     known = set(preset_names())
     bad = [n for n in names if n not in known and not n.lower().startswith("band:")]
     if bad:
         raise ConfigError(
             f"--presets: unknown {', '.join(bad)}; choose from {', '.join(preset_names())} or ALL"
         )
+    return names
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..experiments.report import collect, curve_panels, folder_name, write_report
+    from ..rl.settings import config_changes, setting
+
+    names = preset_list(args.presets)
     if args.jobs is None:
         from ..experiments.sweep import default_jobs
 

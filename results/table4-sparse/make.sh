@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The paper's Table 4 where its premise holds: every row with `--reward sparse` (no shaping),
+# the tuned setting with the geodesic observation, the paper's 1000 episodes (PP2 2000), 3
+# seeds, the warehouse, the 200-start test; dlmkit's curricula that follow the learner (GS,
+# LRN, REV, PP1A) as extra rows. Made like results/table4 and compared with the paper and
+# with the dense table there.
+# RUNS is the sweep's folder (default runs/table4-sparse); re-running resumes; COLLECT=1 only
+# tabulates; the tables here are replaced only by one with every row and seed they hold,
+# trained and tested the same way (FORCE=1 replaces them anyway).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+RUNS=${RUNS:-runs/table4-sparse}
+HERE=results/table4-sparse
+T4=results/table4
+
+# shellcheck disable=SC2046
+OMP_NUM_THREADS=1 dlmkit table4 --presets ALL GS LRN REV PP1A --seeds 0 1 2 --setting tuned \
+    --reward sparse --observation geodesic --no-progress --out "$RUNS" ${COLLECT:+--collect} \
+    > /dev/null
+if [ -z "${FORCE:-}" ] && [ -e "$HERE"/table.json ]; then
+    python $T4/may_replace.py "$HERE"/table.json "$RUNS"/table.json
+fi
+cp "$RUNS"/{table.md,table.csv,table.json,table.png,curves.png,sittings.jsonl} "$HERE"/
+python $T4/export_starts.py "$RUNS" --out "$HERE"
+python $T4/training.py "$RUNS" > "$HERE"/training.md
+python $T4/compare.py "$HERE"/table.json --starts "$HERE" > "$HERE"/compare.txt
+python $T4/compare.py $T4/table.json > "$HERE"/compare-dense.txt  # the dense table, same tests
+echo "wrote $HERE: table.*, curves.png, sittings.jsonl, starts.csv, outcomes.csv, training.md, compare*.txt"
