@@ -305,3 +305,33 @@ def test_importing_syllabus_through_dlmkit_leaves_numpys_error_state_alone():
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-500:]
+
+
+def test_the_generalists_syllabus_arm_trains_with_its_label_and_resumes(maps, tmp_path):
+    import subprocess
+    import sys
+
+    from tests.conftest import ROOT
+
+    like = tmp_path / "like.json"
+    cfg = config(maps, episodes=None, env_steps=60, max_steps=12)
+    like.write_text(json.dumps(cfg.to_dict()))
+    script = ROOT / "results" / "generalist" / "syllabus_arm.py"
+    out = tmp_path / "run"
+
+    def arm(*args):
+        return subprocess.run(
+            [sys.executable, script, out, *args], capture_output=True, text=True, timeout=300
+        )
+
+    first = arm("--seed", "4", "--like", like)
+    assert first.returncode == 0, first.stderr
+    saved = json.loads((out / "config.json").read_text())
+    assert saved["curriculum"] == "Syllabus:Learnability" and saved["seed"] == 4
+    rows = list(csv.DictReader(open(out / "log.csv", newline="")))
+    assert int(rows[-1]["env_steps"]) == 60 and 1 <= len({r["map"] for r in rows}) <= 2
+    state = torch.load(out / "checkpoint.pt", weights_only=False)["curriculum"]
+    assert state["type"] == "SyllabusCurriculum" and state["episode"] == len(rows)
+    again = arm()  # an existing run: resumed from its checkpoint, finished, nothing added
+    assert again.returncode == 0 and "finished" in again.stdout
+    assert len(list(csv.DictReader(open(out / "log.csv", newline="")))) == len(rows)
