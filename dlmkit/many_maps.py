@@ -122,7 +122,7 @@ def build_dlms(
     jobs: int = 1,
     root: str | Path | None = None,
     report: Any = None,
-) -> None:
+) -> int:
     """Make every map of ``refs`` and keep its DLM in the on-disk cache, as a run on these
     maps would, on ``jobs`` processes: a run that follows then reads every DLM from disk.
 
@@ -140,6 +140,11 @@ def build_dlms(
         The cache folder (default :func:`dlmkit.cache.cache_dir`).
     report : callable, optional
         Called as ``report(done, total)`` as the maps are made.
+
+    Returns
+    -------
+    int
+        The worker processes used (``jobs``, at most one per map).
 
     Raises
     ------
@@ -162,6 +167,20 @@ def build_dlms(
         except BaseException:
             pool.shutdown(wait=True, cancel_futures=True)
             raise
+    return jobs
+
+
+def make_map(ref: MapRef, cache: Any, overrides: Mapping[str, Any], options: Mapping) -> Map:
+    """The map of ``ref``: a file read with ``overrides``, or a generated map made and checked
+    (its DLM, built for the check under ``options``, then kept in ``cache``)."""
+    if ref.path is not None:
+        from .maps import load_map
+
+        return load_map(ref.path, **overrides)
+    from .families import generate_map_and_dlm
+
+    m, _ = generate_map_and_dlm(ref.family, ref.seed, ref.index, cache=cache, **options)
+    return m
 
 
 def _build_one(job: tuple) -> None:
@@ -170,14 +189,9 @@ def _build_one(job: tuple) -> None:
 
     root, ref, overrides, options = job
     cache = DlmCache(root, max_entries=1)
-    if ref.path is None:
-        from .families import generate_map_and_dlm
-
-        generate_map_and_dlm(ref.family, ref.seed, ref.index, cache=cache, **options)
-    else:
-        from .maps import load_map
-
-        cache.get(load_map(ref.path, **overrides), **options)
+    m = make_map(ref, cache, overrides, options)
+    if ref.path is not None:  # a generated map's DLM was kept when it was made
+        cache.get(m, **options)
 
 
 class ManyMaps:
@@ -268,17 +282,7 @@ class ManyMaps:
         return self._make(i)
 
     def _make(self, i: int) -> Map:
-        ref = self.refs[i]
-        if ref.path is not None:
-            from .maps import load_map
-
-            m = load_map(ref.path, **self.overrides)
-        else:
-            from .families import generate_map_and_dlm
-
-            m, _ = generate_map_and_dlm(
-                ref.family, ref.seed, ref.index, cache=self.cache, **self._options
-            )
+        m = make_map(self.refs[i], self.cache, self.overrides, self._options)
         with self._lock:
             if i in self._maps:  # made meanwhile by the other thread
                 return self._maps[i]

@@ -87,7 +87,7 @@ def _build(args: argparse.Namespace, cache) -> int:
         if done % step == 0 or done == total:
             print(f"cache: {done}/{total} maps", file=sys.stderr, flush=True)
 
-    build_dlms(
+    n = build_dlms(
         refs,
         wall_band=args.wall_band,
         overrides=overrides,
@@ -95,7 +95,7 @@ def _build(args: argparse.Namespace, cache) -> int:
         root=cache.root,
         report=report,
     )
-    info, n = cache.info(), min(args.jobs, len(refs))
+    info = cache.info()
     print(
         f"{info.root}: {len(refs)} maps ready, {info.disk_entries - before} DLMs built, "
         f"{time.perf_counter() - t:.1f} s on {n} process{'es' if n > 1 else ''}"

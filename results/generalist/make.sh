@@ -40,9 +40,11 @@ for s in $SEEDS; do
                 cp "$RUNS/$1-s$s"/{policy.pt,config.json,summary.json} "$RUNS/at50k/$1-s$s/"
             early+=("${1}50k-s$s=$RUNS/at50k/$1-s$s")
         fi
-        # seed 2 of mlrn-geo was the timed run on both cores
-        flags=() && [ "$1-s$s" = mlrn-geo-s2 ] && flags=(--threads 2)
-        train "$1" "$2" "$3" "$s" 120000 "${flags[@]}"
+        if [ "$1-s$s" = mlrn-geo-s2 ]; then  # the timed run on both cores
+            train "$1" "$2" "$3" "$s" 120000 --threads 2
+        else
+            train "$1" "$2" "$3" "$s" 120000
+        fi
         late+=("$1-s$s=$RUNS/$1-s$s")
     done
     # Syllabus's Learnability over the same (map, band) tasks, the same settings otherwise
