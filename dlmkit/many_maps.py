@@ -62,6 +62,11 @@ class MapRef:
 
         return map_name(self.family, self.seed, self.index)
 
+    @property
+    def group(self) -> str:
+        """The map's group for a curriculum over families: its family, or a file's folder."""
+        return self.family if self.family is not None else str(Path(self.path).parent)
+
 
 def resolve_maps(specs: Sequence[str], overrides: Mapping[str, Any] | None = None) -> list[MapRef]:
     """The map list named by ``specs`` (see the module docstring), every file read once.

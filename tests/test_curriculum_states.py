@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from dlmkit.curriculum import (
+    FamilyLearnability,
     GoodStartsCurriculum,
     LearnabilityCurriculum,
     ManualCurriculum,
@@ -36,11 +37,17 @@ CASES: dict[str, Any] = {
     "LRN-preset": lambda: preset("LRN", seed=7, epsilon=(0.5, 0.05)),
     "MLRN": lambda: MapLearnability(bins=2, window=3, capacity=5, seed=9),
     "MLRN-preset": lambda: preset("MLRN", seed=9),
+    "FLRN": lambda: _grouped(FamilyLearnability(bins=2, window=3, seed=13)),
     "PP1": lambda: preset("PP1", n_unit=10, n_c=4),
     "PP1QA": lambda: preset("PP1QA", n_unit=10, n_c=4),
     "NC": lambda: preset("NC", episodes=50, epsilon_period=20),
     "manual": lambda: ManualCurriculum((10, 20, 30), "concave"),
 }
+
+
+def _grouped(c):
+    c.bind_groups(["a", "b", "a", "b"])
+    return c
 
 
 def _success(outcomes: np.random.Generator, band: tuple[float, float]) -> bool:

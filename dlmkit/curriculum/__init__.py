@@ -17,6 +17,8 @@ band. Plain Python and NumPy only: no torch, gymnasium or pymunk.
   frontier becomes solvable, with a replay of the bins behind it (REV).
 - :class:`MapLearnability`: (map, bin) tasks of a many-maps run by learnability, with a share
   of fresh maps (MLRN).
+- :class:`FamilyLearnability`: (family, bin) tasks of a many-maps run by learnability, a map of
+  the family uniformly (FLRN).
 
 Examples
 --------
@@ -28,6 +30,7 @@ Examples
 
 from .adaptive import AdaptiveCurriculum
 from .base import LAYERS, MODES, Band, Curriculum, linear_epsilon
+from .family_learnability import FamilyLearnability
 from .goodstarts import GoodStartsCurriculum
 from .learnability import LearnabilityCurriculum, learnability
 from .manual import PARTITIONS, FixedBand, ManualCurriculum, NoCurriculum, partition_bounds
@@ -38,6 +41,7 @@ from .reverse import ReverseCurriculum
 __all__ = [
     "Band",
     "Curriculum",
+    "FamilyLearnability",
     "LAYERS",
     "MODES",
     "AdaptiveCurriculum",

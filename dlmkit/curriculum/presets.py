@@ -1,5 +1,5 @@
 """Named curricula: the paper's Table 4 (NC, UU1 … CCD3, PP1, PP2) and dlmkit's own (PP1Q,
-PP2Q, GS, PP1A, PP1QA, LRN, REV, MLRN).
+PP2Q, GS, PP1A, PP1QA, LRN, REV, MLRN, FLRN).
 
 Manual names are partition + lengths: U / CV / CC (uniform, convex, concave region partition,
 eq. 12) followed by U1, U2 (uniform lengths), I1–I3 (increasing), D1–D3 (decreasing).
@@ -14,6 +14,7 @@ from ..errors import ConfigError
 from .adaptive import AdaptiveCurriculum
 from .base import Curriculum
 from .binned import BinnedCurriculum
+from .family_learnability import FamilyLearnability
 from .goodstarts import GoodStartsCurriculum
 from .learnability import LearnabilityCurriculum
 from .manual import ManualCurriculum, NoCurriculum
@@ -43,7 +44,7 @@ _N_UNIT = 500
 
 
 #: dlmkit's own presets, after the paper's.
-_OWN = ("PP1Q", "PP2Q", "GS", "PP1A", "PP1QA", "LRN", "REV", "MLRN")
+_OWN = ("PP1Q", "PP2Q", "GS", "PP1A", "PP1QA", "LRN", "REV", "MLRN", "FLRN")
 
 #: dlmkit's presets that are a curriculum at its defaults, seeded, with the paper's budget.
 _SEEDED: dict[str, type[BinnedCurriculum]] = {
@@ -51,6 +52,7 @@ _SEEDED: dict[str, type[BinnedCurriculum]] = {
     "LRN": LearnabilityCurriculum,
     "REV": ReverseCurriculum,
     "MLRN": MapLearnability,
+    "FLRN": FamilyLearnability,
 }
 
 
@@ -77,7 +79,7 @@ def preset(
     ----------
     name : str
         ``NC``, ``UU1`` … ``CCD3``, ``PP1``, ``PP2``, or one of dlmkit's own: ``PP1Q``,
-        ``PP2Q``, ``GS``, ``PP1A``, ``PP1QA``, ``LRN``, ``REV``, ``MLRN``.
+        ``PP2Q``, ``GS``, ``PP1A``, ``PP1QA``, ``LRN``, ``REV``, ``MLRN``, ``FLRN``.
     episodes : int, optional
         The training budget; default the paper's: 1000 episodes, 2000 for PP2 and PP2Q. A
         manual schedule shorter than the budget keeps its last band; ADE stops at the budget
@@ -86,9 +88,9 @@ def preset(
         Start and end of every linear ε decay (default 1.0 -> 0.1).
     seed : int or sequence of int, optional
         Seed of the curriculum's own random stream, for the presets that draw (``GS``,
-        ``LRN``, ``REV``, ``MLRN``); the others are deterministic and take none. None draws fresh
-        entropy: give one for a run that can be remade (``dlmkit train`` derives it from its
-        ``--seed``).
+        ``LRN``, ``REV``, ``MLRN``, ``FLRN``); the others are deterministic and take none.
+        None draws fresh entropy: give one for a run that can be remade (``dlmkit train``
+        derives it from its ``--seed``).
     **overrides
         Keyword arguments passed on to the curriculum's constructor.
 
@@ -103,7 +105,8 @@ def preset(
     is :class:`LearnabilityCurriculum` (10 equal-area bins of the total DLM sampled by
     p(1 - p)), ``REV`` is :class:`ReverseCurriculum` (10 equal-area bins of the DDLM opened from
     the goal outward). ``MLRN`` is :class:`MapLearnability`: (map, bin) tasks of a
-    many-maps run by p(1 - p), with a share of fresh maps.
+    many-maps run by p(1 - p), with a share of fresh maps; ``FLRN`` is
+    :class:`FamilyLearnability`: (family, bin) tasks by p(1 - p), a map of the family uniformly.
 
     Raises
     ------

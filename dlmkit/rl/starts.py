@@ -176,6 +176,11 @@ class ManyMapsTask(PusherTask):
     def n_maps(self) -> int:  # type: ignore[override]
         return len(self.source.refs)
 
+    @property
+    def map_groups(self) -> list[str]:
+        """The group of each map (:attr:`dlmkit.many_maps.MapRef.group`)."""
+        return [ref.group for ref in self.source.refs]
+
     def draw(
         self,
         band: tuple[float, float],
