@@ -19,13 +19,13 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..errors import ConfigError
-from .base import Band, check_int
-from .learnability import LearnabilityCurriculum
+from .base import check_int
+from .map_learnability import MapTasks
 
 __all__ = ["FamilyLearnability"]
 
 
-class FamilyLearnability(LearnabilityCurriculum):
+class FamilyLearnability(MapTasks):
     """Draw each episode's (group, bin) task by learnability, then a map of the group uniformly.
 
     Parameters
@@ -54,7 +54,6 @@ class FamilyLearnability(LearnabilityCurriculum):
         self._members: list[list[int]] | None = None  # map indices of each group
         self._of: list[int] | None = None  # group of each map
         self._reset_tasks()
-        self._chosen: tuple[int, int] | None = None  # by next_map(), for band()
 
     def _reset_tasks(self) -> None:
         self._windows.clear()
@@ -89,44 +88,19 @@ class FamilyLearnability(LearnabilityCurriculum):
         self._chosen = key  # type: ignore[assignment]
         return int(members[int(self._rng.integers(len(members)))])
 
-    def band_of(self, key: Any) -> Band:
-        return self.bin_band(key[1])
+    def part_of(self, map_index: int) -> int:
+        """The group of map ``map_index``."""
+        return 0 if self._of is None else self._of[int(map_index)]
 
     @property
     def stage(self) -> int:
         """The bin of the most learnable task."""
         return int(super().stage) % self.bins
 
-    def band(self) -> Band:
-        """The band of the task :meth:`next_map` chose (a task drawn now when it was not
-        called)."""
-        if self._chosen is None:
-            self._chosen = self.sample_task()  # type: ignore[assignment]
-        self._last, self._chosen = self._chosen, None
-        return self.band_of(self._last)
-
-    def update(self, success: bool, band: Band | None = None, map_index: int | None = None):
+    def update(self, success: bool, band=None, map_index: int | None = None) -> None:
         """Record an episode's outcome for its task: the bin of ``band`` in the group of map
         ``map_index`` (default: those of the last task handed out)."""
-        if self._last is None and (band is None or map_index is None):
-            raise ConfigError(
-                "update: no task was handed out yet; call next_map() and band() first, or "
-                "pass the episode's band and map_index"
-            )
-        last = self._last or (0, 0)
-        b = last[1] if band is None else self.key_of(band)
-        g = last[0] if map_index is None or self._of is None else self._of[int(map_index)]
-        self.record((g, b), success)
+        self.record(self.episode_key(band, map_index), success)
 
     def config(self) -> dict[str, Any]:
         return {**super().config(), "groups": list(self.groups)}
-
-    def state_dict(self) -> dict[str, Any]:
-        state = super().state_dict()
-        state["chosen"] = None if self._chosen is None else list(self._chosen)
-        return state
-
-    def load_state_dict(self, state) -> None:
-        super().load_state_dict(state)
-        chosen = state.get("chosen")
-        self._chosen = None if chosen is None else (int(chosen[0]), int(chosen[1]))

@@ -25,10 +25,61 @@ from ..errors import ConfigError
 from .base import Band, check_fraction, check_int
 from .learnability import LearnabilityCurriculum
 
-__all__ = ["MapLearnability"]
+__all__ = ["MapLearnability", "MapTasks"]
 
 
-class MapLearnability(LearnabilityCurriculum):
+class MapTasks(LearnabilityCurriculum):
+    """The part that curricula over (maps, bin) tasks share: the task that :meth:`next_map`
+    chose is handed out by :meth:`band` and kept in the saved state, and an episode's outcome is
+    credited to the task of the map it played. A subclass keys tasks on ``(part, bin)`` and
+    says which part a map belongs to (:meth:`part_of`)."""
+
+    def __init__(self, **kwargs: Any):
+        super().__init__(**kwargs)
+        self._chosen: tuple[int, int] | None = None  # by next_map(), for band()
+
+    def next_map(self, n_maps: int) -> int:
+        raise NotImplementedError
+
+    def part_of(self, map_index: int) -> int:
+        """The first part of the task key of an episode on map ``map_index``."""
+        return int(map_index)
+
+    def band_of(self, key: Hashable) -> Band:
+        return self.bin_band(key[1])  # type: ignore[index]
+
+    def band(self) -> Band:
+        """The band of the task :meth:`next_map` chose (map 0 of one when it was not
+        called)."""
+        if self._chosen is None:
+            self.next_map(1)
+        self._last, self._chosen = self._chosen, None
+        return self.band_of(self._last)
+
+    def episode_key(self, band: Band | None, map_index: int | None) -> tuple[int, int]:
+        """The task of an episode started in ``band`` on map ``map_index`` (default: those of
+        the last task handed out)."""
+        if self._last is None and (band is None or map_index is None):
+            raise ConfigError(
+                "update: no task was handed out yet; call next_map() and band() first, or "
+                "pass the episode's band and map_index"
+            )
+        last = self._last or (0, 0)
+        b = last[1] if band is None else self.key_of(band)
+        return (last[0] if map_index is None else self.part_of(int(map_index)), b)  # type: ignore[index]
+
+    def state_dict(self) -> dict[str, Any]:
+        state = super().state_dict()
+        state["chosen"] = None if self._chosen is None else list(self._chosen)
+        return state
+
+    def load_state_dict(self, state) -> None:
+        super().load_state_dict(state)
+        chosen = state.get("chosen")
+        self._chosen = None if chosen is None else (int(chosen[0]), int(chosen[1]))
+
+
+class MapLearnability(MapTasks):
     """Draw each episode's (map, bin) task by learnability, with a share of fresh maps.
 
     Parameters
@@ -66,7 +117,6 @@ class MapLearnability(LearnabilityCurriculum):
         self.fresh = check_fraction(fresh, "fresh")
         self.capacity = check_int(capacity, "capacity")
         self._windows.clear()  # the buffer fills with the (map, bin) tasks tried
-        self._chosen: tuple[int, int] | None = None  # by next_map(), for band()
 
     def next_map(self, n_maps: int) -> int:
         """Choose the next episode's task; its map index in ``0 … n_maps - 1``."""
@@ -92,33 +142,15 @@ class MapLearnability(LearnabilityCurriculum):
             drop = self.tasks[int(np.argmin(w))]  # argmin: the first (oldest) of equals
             del self._windows[drop]
 
-    def band_of(self, key: Hashable) -> Band:
-        return self.bin_band(key[1])  # type: ignore[index]
-
     @property
     def stage(self) -> int:
         """The bin of the most learnable task (0 before any)."""
         return int(self.tasks[int(np.argmax(self.weights()))][1]) if self._windows else 0
 
-    def band(self) -> Band:
-        """The band of the task :meth:`next_map` chose (map 0 of one when it was not
-        called)."""
-        if self._chosen is None:
-            self.next_map(1)
-        self._last, self._chosen = self._chosen, None
-        return self.band_of(self._last)
-
     def update(self, success: bool, band: Band | None = None, map_index: int | None = None):
         """Record an episode's outcome for its task: the bin of ``band`` on map ``map_index``
         (default: those of the last band handed out)."""
-        if self._last is None and (band is None or map_index is None):
-            raise ConfigError(
-                "update: no task was handed out yet; call next_map() and band() first, or "
-                "pass the episode's band and map_index"
-            )
-        last = self._last or (0, 0)
-        b = last[1] if band is None else self.key_of(band)
-        key = (last[0] if map_index is None else int(map_index), b)
+        key = self.episode_key(band, map_index)
         if key not in self._windows:  # dropped from the buffer meanwhile: it comes back
             self.add_task(key)
         self.record(key, success)
@@ -126,13 +158,3 @@ class MapLearnability(LearnabilityCurriculum):
 
     def config(self) -> dict[str, Any]:
         return {**super().config(), "fresh": self.fresh, "capacity": self.capacity}
-
-    def state_dict(self) -> dict[str, Any]:
-        state = super().state_dict()
-        state["chosen"] = None if self._chosen is None else list(self._chosen)
-        return state
-
-    def load_state_dict(self, state) -> None:
-        super().load_state_dict(state)
-        chosen = state.get("chosen")
-        self._chosen = None if chosen is None else (int(chosen[0]), int(chosen[1]))
