@@ -47,6 +47,9 @@ for s in $SEEDS; do
         fi
         late+=("$1-s$s=$RUNS/$1-s$s")
     done
+    # learnability over (family, band): 25 tasks, a map of the family uniformly
+    train flrn-geo geodesic FLRN "$s" 120000
+    late+=("flrn-geo-s$s=$RUNS/flrn-geo-s$s")
     # Syllabus's Learnability over the same (map, band) tasks, the same settings otherwise
     python $HERE/syllabus_arm.py "$RUNS/syl-geo-s$s" --seed "$s"
     late+=("syl-geo-s$s=$RUNS/syl-geo-s$s")
@@ -71,7 +74,8 @@ python $T "$RUNS"/t120 --heldout "$RUNS"/heldout --runs "${late[@]}"  # with bot
 python $T "$RUNS"/t50k --heldout "$RUNS"/heldout --references --runs "${early[@]}"
 python $T "$RUNS"/tdepot --named depot --references --runs "${specialists[@]}"
 python $T "$RUNS"/transfer --merge "$RUNS"/t120 "$RUNS"/t50k "$RUNS"/tdepot \
-    --paired mlrn-geo:dr-geo mlrn-geo:syl-geo syl-geo:dr-geo mlrn-sense:dr-sense
+    --paired mlrn-geo:dr-geo flrn-geo:dr-geo mlrn-geo:syl-geo flrn-geo:syl-geo syl-geo:dr-geo \
+    mlrn-sense:dr-sense
 cp "$RUNS"/transfer/rows.csv "$HERE"/rows.csv
 cp "$RUNS"/transfer/summary.json "$HERE"/transfer.json
 cp "$RUNS"/transfer/table.md "$HERE"/table.md
