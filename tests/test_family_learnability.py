@@ -77,21 +77,15 @@ def test_binding_is_checked():
 
 
 def test_state_round_trips_through_json_and_refuses_other_groups():
-    def run(c, k):
-        out = []
-        for i in range(k):
-            m = c.next_map(6)
-            out.append((m, c.band()))
-            c.update(i % 3 == 0, map_index=m)
-        return out
+    from tests.test_map_learnability import play
 
     a = _bound()
-    run(a, 40)
+    play(a, 6, 40)
     a.next_map(6)  # chosen, not yet handed out: the state keeps it
     b = _bound()
     b.load_state_dict(json.loads(json.dumps(a.state_dict())))
     assert b.band() == a.band()
-    assert run(b, 30) == run(a, 30)
+    assert play(b, 6, 30) == play(a, 6, 30)
     other = FamilyLearnability(seed=0)
     other.bind_groups(["rooms", "corridors"])
     with pytest.raises(CheckpointError, match="groups"):
@@ -105,7 +99,7 @@ def test_on_the_real_trainer_it_draws_maps_of_the_chosen_family_and_resumes_exac
     pytest.importorskip("pymunk")
     from dlmkit.rl.schedule import curriculum_seed
     from dlmkit.rl.trainer import train
-    from tests.test_many_maps import config, rows
+    from tests.test_many_maps import assert_resume_is_exact, config, rows
 
     monkeypatch.setenv("DLMKIT_CACHE", str(tmp_path / "cache"))
     cfg = config("rooms,halls:2@3", curriculum="FLRN", episodes=8)
@@ -118,12 +112,4 @@ def test_on_the_real_trainer_it_draws_maps_of_the_chosen_family_and_resumes_exac
         assert r["map"] == names[c.next_map(4)]
         assert (float(r["band_low"]), float(r["band_high"])) == pytest.approx(c.band())
         c.update(r["success"] == "1", map_index=names.index(r["map"]))
-
-    def interrupt(row):
-        if row["episode"] == 4:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        train(cfg, tmp_path / "cut", callback=interrupt)
-    train(None, tmp_path / "cut", resume=True)
-    assert rows(tmp_path / "cut") == log
+    assert_resume_is_exact(cfg, tmp_path / "cut", log, at=4)

@@ -85,6 +85,21 @@ def rows(out):
     return out
 
 
+def assert_resume_is_exact(cfg, out, log, at: int) -> None:
+    """A run of ``cfg`` into ``out`` stopped by Ctrl-C at episode ``at`` and resumed logs
+    ``log``, the rows of the same run uninterrupted."""
+    from dlmkit.rl.trainer import train
+
+    def interrupt(row):
+        if row["episode"] == at:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg, out, callback=interrupt)
+    train(None, out, resume=True)
+    assert rows(out) == log
+
+
 def test_a_many_maps_run_trains_and_logs_each_episodes_map(maps, tmp_path):
     out = tmp_path / "run"
     result = train(config(maps), out)

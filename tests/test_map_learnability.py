@@ -64,22 +64,24 @@ def test_past_capacity_the_least_learnable_task_leaves():
     assert sorted(c.tasks) == [(8, 0), (9, 0)]
 
 
-def test_state_round_trips_through_json_mid_draw_and_resumes_the_same_draws():
-    def run(c, k):
-        out = []
-        for i in range(k):
-            m = c.next_map(20)
-            out.append((m, c.band()))
-            c.update(i % 3 == 0, map_index=m)
-        return out
+def play(c, n_maps: int, k: int) -> list:
+    """k episodes of a curriculum over maps, every third a success: the (map, band) drawn."""
+    out = []
+    for i in range(k):
+        m = c.next_map(n_maps)
+        out.append((m, c.band()))
+        c.update(i % 3 == 0, map_index=m)
+    return out
 
+
+def test_state_round_trips_through_json_mid_draw_and_resumes_the_same_draws():
     a = MapLearnability(seed=5, capacity=8)
-    run(a, 40)
+    play(a, 20, 40)
     a.next_map(20)  # chosen, not yet handed out: the checkpoint must keep it
     b = MapLearnability(seed=5, capacity=8)
     b.load_state_dict(json.loads(json.dumps(a.state_dict())))
     assert b.band() == a.band()
-    assert run(b, 30) == run(a, 30)
+    assert play(b, 20, 30) == play(a, 20, 30)
     with pytest.raises(ConfigError, match="the run has 3 maps"):
         c = MapLearnability(seed=5, fresh=0.0)
         c.load_state_dict(json.loads(json.dumps(a.state_dict())) | {"config": c.config()})
@@ -102,7 +104,7 @@ def test_on_the_real_trainer_it_chooses_each_episodes_map_and_resumes_exactly(
     pytest.importorskip("torch")
     pytest.importorskip("pymunk")
     from dlmkit.rl.trainer import train
-    from tests.test_many_maps import config, rows, write_two_maps
+    from tests.test_many_maps import assert_resume_is_exact, config, rows, write_two_maps
 
     monkeypatch.setenv("DLMKIT_CACHE", str(tmp_path / "cache"))
     folder = write_two_maps(tmp_path / "maps")
@@ -120,12 +122,4 @@ def test_on_the_real_trainer_it_chooses_each_episodes_map_and_resumes_exactly(
         assert (float(r["band_low"]), float(r["band_high"])) == pytest.approx((lo, hi))
         c.update(r["success"] == "1")
     assert [r["map"] for r in log] == chosen
-
-    def interrupt(row):
-        if row["episode"] == 5:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        train(cfg, tmp_path / "cut", callback=interrupt)
-    train(None, tmp_path / "cut", resume=True)
-    assert rows(tmp_path / "cut") == log
+    assert_resume_is_exact(cfg, tmp_path / "cut", log, at=5)
