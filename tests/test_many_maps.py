@@ -274,6 +274,30 @@ def test_the_curriculum_wrapper_and_a_pickled_copy_play_the_drawn_maps(maps):
     assert seen == {"a", "b"}
 
 
+def test_the_curriculum_wrapper_lets_a_curriculum_over_maps_choose_the_map_and_credits_it(maps):
+    from dlmkit.curriculum import MapLearnability
+    from dlmkit.envs import PusherEnv
+    from dlmkit.envs.curriculum import CurriculumWrapper
+
+    cfg = EnvConfig(max_steps=3)
+    source = ManyMaps(resolve_maps([str(maps)]), cfg, cache=DlmCache(False))
+    env = PusherEnv(source.map(0), config=cfg, tasks=source, dlm=source.dlm_of(source.map(0)))
+    curriculum = MapLearnability(bins=2, fresh=1.0, seed=4)
+    twin = MapLearnability(bins=2, fresh=1.0, seed=4)  # the same draws, played by hand
+    wrapped = CurriculumWrapper(env, source, curriculum)
+    for seed in range(8):
+        _, info = wrapped.reset(seed=seed)
+        m, band = twin.next_map(2), twin.band()
+        assert info["map"] == "ab"[m] and tuple(info["curriculum_band"]) == band
+        done = False
+        while not done:
+            _, _, terminated, truncated, info = wrapped.step(0)
+            done = terminated or truncated
+        twin.update(bool(terminated and info["is_success"]), band, map_index=m)
+    assert {m for m, _ in curriculum.tasks} == {0, 1}  # both maps chosen, each credited
+    assert curriculum.state_dict() == twin.state_dict()
+
+
 def test_a_run_stopped_by_its_env_step_budget_mid_episode_goes_on_over_many_maps(maps, tmp_path):
     """The episode in progress at the budget is kept with its map, and a resume with a larger
     budget replays it on that map: the log equals a run made with the larger budget at once."""

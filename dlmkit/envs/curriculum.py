@@ -270,6 +270,12 @@ class CurriculumWrapper(gymnasium.Wrapper):
     calls ``curriculum.update(success, band)`` with ``success = terminated and
     info["is_success"]`` (a time limit is never a success).
 
+    Over many maps (a :class:`~dlmkit.many_maps.ManyMaps` source), a curriculum that chooses the
+    map too (``next_map``: MLRN, FLRN, Syllabus's through ``SyllabusCurriculum``) is asked for
+    the map before the band, the start is drawn on that map, and the outcome is reported with
+    ``update(success, band, map_index=…)``; a curriculum over families is told each map's
+    group first (``bind_groups``). Other curricula get a uniform map.
+
     Parameters
     ----------
     env : gymnasium.Env
@@ -335,7 +341,13 @@ class CurriculumWrapper(gymnasium.Wrapper):
         self.place_robot = bool(place_robot)
         self.rng: np.random.Generator | None = None
         self._band: Band | None = None
+        self._map: int | None = None  # chosen by a curriculum over maps
         self._running = False
+        refs = getattr(tasks, "refs", None)
+        self._n_maps = None if refs is None or not hasattr(curriculum, "next_map") else len(refs)
+        bind = getattr(curriculum, "bind_groups", None)
+        if self._n_maps is not None and bind is not None and curriculum.episode == 0:
+            bind([ref.group for ref in refs])
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         if seed is not None:
@@ -345,6 +357,10 @@ class CurriculumWrapper(gymnasium.Wrapper):
         options = dict(options or {})
         self._band = None
         if "object_pose" not in options and "band" not in options:
+            on = {}
+            if self._n_maps is not None:
+                self._map = int(self.curriculum.next_map(self._n_maps))
+                on = {"map_index": self._map}
             lo, hi = self.curriculum.band()
             self._band = (float(lo), float(hi))
             task = self.tasks.draw(
@@ -353,6 +369,7 @@ class CurriculumWrapper(gymnasium.Wrapper):
                 layer=getattr(self.curriculum, "layer", None),
                 mode=getattr(self.curriculum, "mode", None),
                 robot=self.place_robot,
+                **on,
             )
             options.update(task.options())
             if hasattr(self.tasks, "source_of"):  # many maps: the env plays the task's map
@@ -369,5 +386,6 @@ class CurriculumWrapper(gymnasium.Wrapper):
             self._running = False
             if self._band is not None:
                 success = bool(terminated) and bool(info.get("is_success", False))
-                self.curriculum.update(success, self._band)
+                on = {} if self._n_maps is None else {"map_index": self._map}
+                self.curriculum.update(success, self._band, **on)
         return obs, reward, terminated, truncated, info
