@@ -255,6 +255,11 @@ class ManyMaps:
     def __len__(self) -> int:
         return len(self.refs)
 
+    @property
+    def groups(self) -> list[str]:
+        """The group of each map (:attr:`MapRef.group`), for a curriculum over families."""
+        return [ref.group for ref in self.refs]
+
     def __getstate__(self) -> dict:
         # a copy (in a subprocess) gets a cache of the same folder and sizes, no background maker
         state = self.__dict__.copy()

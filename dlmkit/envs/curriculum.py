@@ -343,11 +343,13 @@ class CurriculumWrapper(gymnasium.Wrapper):
         self._band: Band | None = None
         self._map: int | None = None  # chosen by a curriculum over maps
         self._running = False
-        refs = getattr(tasks, "refs", None)
-        self._n_maps = None if refs is None or not hasattr(curriculum, "next_map") else len(refs)
+        groups = getattr(tasks, "groups", None)  # many maps
+        self._n_maps = (
+            None if groups is None or not hasattr(curriculum, "next_map") else len(groups)
+        )
         bind = getattr(curriculum, "bind_groups", None)
         if self._n_maps is not None and bind is not None and curriculum.episode == 0:
-            bind([ref.group for ref in refs])
+            bind(groups)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         if seed is not None:

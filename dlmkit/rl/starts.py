@@ -178,8 +178,8 @@ class ManyMapsTask(PusherTask):
 
     @property
     def map_groups(self) -> list[str]:
-        """The group of each map (:attr:`dlmkit.many_maps.MapRef.group`)."""
-        return [ref.group for ref in self.source.refs]
+        """The group of each map (:attr:`dlmkit.many_maps.ManyMaps.groups`)."""
+        return self.source.groups
 
     def draw(
         self,

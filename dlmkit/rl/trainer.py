@@ -219,8 +219,9 @@ class _Run:
         self.env_factory, self.starts = env_factory, starts
         self.curriculum = curriculum if curriculum is not None else make_curriculum(config)
         bind = getattr(self.curriculum, "bind_groups", None)  # a curriculum over families
-        if bind is not None and self.curriculum.episode == 0:
-            bind(getattr(starts, "map_groups", ["all"] * getattr(starts, "n_maps", 1)))
+        groups = getattr(starts, "map_groups", None)  # many maps; one map: one group, unbound
+        if bind is not None and groups is not None and self.curriculum.episode == 0:
+            bind(groups)
         self.budget = episode_budget(config, self.curriculum)
         self.envs = [env_factory(config, i) for i in range(config.n_envs)]
         self.obs_dim = int(np.prod(self.envs[0].observation_space.shape))
