@@ -171,7 +171,8 @@ def test_an_interrupted_training_says_how_to_resume_it(tmp_path, capsys):
     from dlmkit.cli import main
 
     out = tmp_path / "my runs" / "nc"
-    args = ["train", "--out", out, "--map", "room", "--curriculum", "NC", "--episodes", 300]
+    episodes = 100_000  # far more than 2 s can train on any machine: the timer always cuts it
+    args = ["train", "--out", out, "--map", "room", "--curriculum", "NC", "--episodes", episodes]
 
     def ctrl_c(signum, frame):
         raise KeyboardInterrupt
@@ -184,6 +185,6 @@ def test_an_interrupted_training_says_how_to_resume_it(tmp_path, capsys):
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, before)
     err = capsys.readouterr().err
-    assert rc == 130 and _rows([out / "log.csv"]) < 300, err
+    assert rc == 130 and _rows([out / "log.csv"]) < episodes, err
     resume = f"dlmkit train --resume {shlex.quote(str(out))} goes on"
     assert err.splitlines()[-1].endswith(f"the last checkpoint is kept: {resume}")
