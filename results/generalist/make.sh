@@ -15,18 +15,25 @@ mkdir -p "$RUNS"
 [ -d "$RUNS"/heldout ] || dlmkit maps all -n 40 --seed 2000 -o "$RUNS"/heldout -q
 dlmkit cache --build all:200@1000  # every training map's DLM, on every CPU
 
-# one arm to STEPS env steps: NAME OBSERVATION CURRICULUM SEED STEPS [flags]; the same ε
-# schedule, updates and step limit for each; a finished run resumed with a larger budget goes on
-train() {
-    local out="$RUNS/$1-s$4" obs=$2 cur=$3 seed=$4 steps=$5
-    shift 5
+# one run into OUT: OUT SEED STEPS [flags]; the same learner, ε schedule, updates and step limit
+# for each; a finished run resumed with a larger budget goes on
+run() {
+    local out=$1 seed=$2 steps=$3
+    shift 3
     if [ -f "$out/checkpoint.pt" ]; then
         dlmkit train --resume "$out" --env-steps "$steps" --no-progress
     else
-        dlmkit train --maps all:200@1000 --observation "$obs" --curriculum "$cur" --seed "$seed" \
-            --step-limit path --env-steps "$steps" --batch-size 256 --train-every 2 \
-            --epsilon-source run --epsilon-episodes 600 --threads 1 --no-progress --out "$out" "$@"
+        dlmkit train --seed "$seed" --step-limit path --env-steps "$steps" --batch-size 256 \
+            --train-every 2 --epsilon-source run --epsilon-episodes 600 --threads 1 --no-progress \
+            --out "$out" "$@"
     fi
+}
+# one arm over the training maps: NAME OBSERVATION CURRICULUM SEED STEPS [flags]
+train() {
+    local name=$1 obs=$2 cur=$3 seed=$4 steps=$5
+    shift 5
+    run "$RUNS/$name-s$seed" "$seed" "$steps" --maps all:200@1000 --observation "$obs" \
+        --curriculum "$cur" "$@"
 }
 arms=("mlrn-geo geodesic MLRN" "dr-geo geodesic NC" "dr-sense sensing NC" "mlrn-sense sensing MLRN")
 late=() early=() specialists=()
@@ -55,14 +62,8 @@ for s in $SEEDS; do
     late+=("syl-geo-s$s=$RUNS/syl-geo-s$s")
     # the depot's specialist: the same learner and budget on the depot alone
     out="$RUNS/depot-nc-s$s"
-    if [ -f "$out/checkpoint.pt" ]; then
-        dlmkit train --resume "$out" --no-progress
-    else
-        dlmkit train --map examples/maps/nav2/depot.yaml --goal 5 7.5 --observation geodesic \
-            --curriculum NC --step-limit path --env-steps 120000 --seed "$s" --batch-size 256 \
-            --train-every 2 --epsilon-source run --epsilon-episodes 600 --threads 1 \
-            --no-progress --out "$out"
-    fi
+    run "$out" "$s" 120000 --map examples/maps/nav2/depot.yaml --goal 5 7.5 \
+        --observation geodesic --curriculum NC
     specialists+=("depot-nc-s$s=$out")
 done
 # GS over the many maps (bins of the total DLM pooled over maps, maps uniform), seed 0
