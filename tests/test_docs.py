@@ -47,17 +47,20 @@ def test_links_reach_their_files_and_name_them(name):
             assert path.rsplit("/", 1)[-1] == want, f"{name}: [{label}]({target})"
 
 
-def test_the_push_gif_is_what_its_quoted_command_makes(tmp_path, monkeypatch):
-    """docs/img/push.gif is, byte for byte, what the command the README quotes beside it makes."""
+@pytest.mark.parametrize("gif", ["push.gif", "hall-push.gif"])
+def test_a_gif_is_what_its_quoted_command_makes(gif, tmp_path, monkeypatch):
+    """docs/img/push.gif and hall-push.gif are, byte for byte, what the commands the README
+    quotes beside them make."""
     pytest.importorskip("pymunk")
     import shlex
 
     from dlmkit.cli import main
 
-    quoted = re.search(r"`(dlmkit render [^`]*-o push\.gif)`", (ROOT / "README.md").read_text())
-    assert quoted, "README: the command that makes docs/img/push.gif"
+    readme = (ROOT / "README.md").read_text()
+    quoted = re.search(rf"`(dlmkit render [^`]*-o\s+{re.escape(gif)})`", readme)
+    assert quoted, f"README: the command that makes docs/img/{gif}"
     monkeypatch.chdir(ROOT)
     args = shlex.split(quoted.group(1))[1:]
-    args[args.index("push.gif")] = str(tmp_path / "push.gif")
+    args[args.index(gif)] = str(tmp_path / gif)
     assert main([*args, "-q"]) == 0
-    assert (tmp_path / "push.gif").read_bytes() == (ROOT / "docs" / "img" / "push.gif").read_bytes()
+    assert (tmp_path / gif).read_bytes() == (ROOT / "docs" / "img" / gif).read_bytes()
