@@ -323,3 +323,36 @@ def test_generalist_merge_pairs_arms_by_seed_and_draws_specialists_as_marks(tmp_
         timeout=120,
     )
     assert r.returncode == 0 and fig.stat().st_size > 0, r.stderr
+
+
+def test_by_difficulty_groups_maps_by_one_seed_and_compares_on_the_others(tmp_path):
+    """A map's group comes from B's first seed, its scores from the other seeds: a map where B's
+    seed 0 was lucky (10/10) but seeds 1 and 2 score 2 and 4 lands in the top group with B's
+    mean 0.3 there, not 1.0."""
+    lucky, hard = "rooms-s2000-0000", "rooms-s2000-0001"
+    rows = tmp_path / "rows.csv"
+    _transfer_rows(
+        rows,
+        {
+            "dr-s0": {lucky: 10, hard: 3},
+            "dr-s1": {lucky: 2, hard: 5},
+            "dr-s2": {lucky: 4, hard: 7},
+            "fl-s0": {lucky: 0, hard: 0},  # A's seed 0 is left out as well
+            "fl-s1": {lucky: 6, hard: 6},
+            "fl-s2": {lucky: 8, hard: 8},
+            "dr-s3": {"warehouse": 10},  # named maps are not held-out maps
+        },
+    )
+    script = ROOT / "results" / "generalist" / "by_difficulty.py"
+    r = subprocess.run(
+        [sys.executable, str(script), str(rows), "fl", "dr"], capture_output=True, text=True
+    )
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert "| [0.00, 0.50) | 1 | 0.700 | 0.600 | +10.0 |" in lines
+    assert "| [0.95, 1.00] | 1 | 0.700 | 0.300 | +40.0 |" in lines
+    assert len(lines) == 4  # header, rule, the two groups that hold a map
+    r = subprocess.run(
+        [sys.executable, str(script), str(rows), "nope", "dr"], capture_output=True, text=True
+    )
+    assert r.returncode != 0 and "no held-out rows for nope" in r.stderr

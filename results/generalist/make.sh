@@ -80,9 +80,12 @@ python $T "$RUNS"/transfer --merge "$RUNS"/t120 "$RUNS"/t50k "$RUNS"/tdepot \
 cp "$RUNS"/transfer/rows.csv "$HERE"/rows.csv
 cp "$RUNS"/transfer/summary.json "$HERE"/transfer.json
 cp "$RUNS"/transfer/table.md "$HERE"/table.md
+for arm in flrn-geo mlrn-geo syl-geo; do  # each against uniform, by how hard the map is
+    python "$HERE"/by_difficulty.py "$HERE"/rows.csv "$arm" dr-geo && echo
+done > "$HERE"/by_difficulty.md
 python "$HERE"/figure.py "$HERE"/transfer.json -o "$HERE"/transfer.png
 # the shipped policy: MLRN with the geodesic observation, seed 0
 cp "$RUNS"/mlrn-geo-s0/{policy.pt,config.json,log.csv,summary.json} "$HERE"/
 dlmkit render examples/maps/nav2/depot.yaml --goal 5 7.5 --policy "$HERE"/policy.pt --seed 9 \
     --dlm --every 2 --size 640 -o "$HERE"/depot.gif
-echo "wrote $HERE: rows.csv, transfer.json, table.md, transfer.png, the policy, depot.gif"
+echo "wrote $HERE: rows.csv, transfer.json, table.md, by_difficulty.md, transfer.png, the policy, depot.gif"
