@@ -80,7 +80,7 @@ TUNED_DEVIATIONS: tuple[tuple[str, Any, str], ...] = (
     (
         "reward",
         "geodesic",
-        "path-length shaping: hall 0.39 -> 0.85, warehouse NC 0.80 -> 0.89 (with the observation)",
+        "path-length shaping: hall 0.39 -> 0.82, warehouse NC 0.80 -> 0.89 (with the observation)",
     ),
     (
         "observation",

@@ -15,7 +15,7 @@ from pathlib import Path
 #: Specialists: tuned NC with the path-length field trained on that map alone, mean test
 #: success over seeds (docs/experiments.md: the warehouse 5 seeds, the hall 8). An arm of the
 #: summary tested on named maps only (no held-out figures) is a specialist too.
-SPECIALISTS = {"warehouse": 0.89, "hall": 0.845}
+SPECIALISTS = {"warehouse": 0.89, "hall": 0.819}
 
 
 def main(argv=None) -> None:
