@@ -10,11 +10,13 @@ the same runs would favour the binning arm on the easy maps and the other one on
 from __future__ import annotations
 
 import argparse
-import csv
 from collections import defaultdict
 from pathlib import Path
 
-EDGES = (0.0, 0.5, 0.8, 0.95, 1.01)
+from dlmkit.experiments.transfer import read_rows
+
+#: Group edges of B's first-seed success; the last group holds 1.0 too.
+EDGES = (0.0, 0.5, 0.8, 0.95, 1.0)
 
 
 def rates(rows: list[dict], arm: str) -> dict[str, dict[int, float]]:
@@ -22,7 +24,7 @@ def rates(rows: list[dict], arm: str) -> dict[str, dict[int, float]]:
     out: dict[str, dict[int, float]] = defaultdict(dict)
     for r in rows:
         if r["arm"] == arm and r["family"]:
-            out[r["map"]][int(r["seed"])] = int(r["successes"]) / int(r["episodes"])
+            out[r["map"]][int(r["seed"])] = r["rate"]
     return out
 
 
@@ -32,20 +34,20 @@ def by_difficulty(rows: list[dict], a: str, b: str) -> list[tuple[float, float, 
     ra, rb = rates(rows, a), rates(rows, b)
     if not ra or not rb:
         raise SystemExit(f"by_difficulty: no held-out rows for {a if not ra else b}")
-    first = min(next(iter(rb.values())))
+    first = min(s for seeds in rb.values() for s in seeds)
     groups = []
     for low, high in zip(EDGES[:-1], EDGES[1:], strict=True):
-        sa, sb, n = [], [], 0
+        sa, sb = [], []
         for m, seeds in rb.items():
-            if not low <= seeds[first] < high:
+            x = seeds.get(first)
+            if x is None or not (low <= x < high or x == high == EDGES[-1]):
                 continue
             rest = sorted((set(seeds) & set(ra.get(m, {}))) - {first})
             if rest:
-                n += 1
                 sa.append(sum(ra[m][s] for s in rest) / len(rest))
                 sb.append(sum(seeds[s] for s in rest) / len(rest))
-        if n:
-            groups.append((low, min(high, 1.0), n, sum(sa) / n, sum(sb) / n))
+        if sa:
+            groups.append((low, high, len(sa), sum(sa) / len(sa), sum(sb) / len(sb)))
     return groups
 
 
@@ -55,12 +57,11 @@ def main(argv=None) -> None:
     p.add_argument("a", help="the arm compared")
     p.add_argument("b", help="the arm whose first seed groups the maps")
     args = p.parse_args(argv)
-    with args.rows.open() as f:
-        rows = list(csv.DictReader(f))
+    rows = read_rows(args.rows)
     print(f"| {args.b}'s first seed | maps | {args.a} | {args.b} | difference (points) |")
     print("|---|---|---|---|---|")
     for low, high, n, ma, mb in by_difficulty(rows, args.a, args.b):
-        close = "]" if high == 1.0 else ")"
+        close = "]" if high == EDGES[-1] else ")"
         diff = 100 * (ma - mb)
         print(f"| [{low:.2f}, {high:.2f}{close} | {n} | {ma:.3f} | {mb:.3f} | {diff:+.1f} |")
 
