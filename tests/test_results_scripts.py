@@ -323,6 +323,14 @@ def test_generalist_merge_pairs_arms_by_seed_and_draws_specialists_as_marks(tmp_
         timeout=120,
     )
     assert r.returncode == 0 and fig.stat().st_size > 0, r.stderr
+    some = tmp_path / "some.png"
+    figure = [sys.executable, script.with_name("figure.py"), out / "summary.json", "-o", some]
+    r = subprocess.run([*figure, "--arms", "dr"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and some.read_bytes() != fig.read_bytes(), r.stderr
+    r = subprocess.run(
+        [*figure, "--arms", "dr", "nope"], capture_output=True, text=True, timeout=120
+    )
+    assert r.returncode == 2 and "no arm nope" in r.stderr.splitlines()[-1]
 
 
 def test_by_difficulty_groups_maps_by_one_seed_and_compares_on_the_others(tmp_path):

@@ -2,8 +2,8 @@
 one bar per arm (mean over its seeds, with the 95 % interval where it has several) and the
 no-learning references, with each named map's specialist marked.
 
-    python results/generalist/figure.py results/generalist/summary.json \
-        -o results/generalist/transfer.png
+    python results/generalist/figure.py results/generalist/transfer.json \
+        -o results/generalist/transfer.png [--arms dr-geo mlrn-geo field ...]
 """
 
 from __future__ import annotations
@@ -27,9 +27,16 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("summary", type=Path)
     p.add_argument("-o", "--output", type=Path, required=True)
+    p.add_argument("--arms", nargs="+", metavar="ARM", help="arms drawn, in order (default: all)")
     args = p.parse_args(argv)
     every = json.loads(args.summary.read_text())["arms"]
-    arms = {k: a for k, a in every.items() if "generated" in a["figures"]}
+    unknown = sorted(set(args.arms or ()) - set(every))
+    if unknown:
+        p.error(f"--arms: no arm {', '.join(unknown)} in {args.summary}")
+    drawn = args.arms or list(every)
+    arms = {k: every[k] for k in drawn if "generated" in every[k]["figures"]}
+    if not arms:
+        p.error("no arm drawn was tested on the held-out maps")
     specialists = dict(SPECIALISTS)
     for a in every.values():
         if "generated" not in a["figures"]:
