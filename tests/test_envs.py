@@ -717,6 +717,49 @@ def _check_soak(m, robots, objects):
     assert (outline > 0).all() and (m.robot.radius - outline).max() < 0.01
 
 
+def _divide_by_zero_flag():
+    """(clear, raised) for the floating-point divide-by-zero flag of this thread (glibc)."""
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("m")
+    if name is None or not os.uname().sysname == "Linux":
+        pytest.skip("needs glibc's fenv functions")
+    libm, flag = ctypes.CDLL(name), {"x86_64": 0x04, "aarch64": 0x02}.get(os.uname().machine)
+    if flag is None:
+        pytest.skip("FE_DIVBYZERO of this machine not known here")
+    return (lambda: libm.feclearexcept(flag)), (lambda: bool(libm.fetestexcept(flag)))
+
+
+def test_the_last_episodes_space_is_emptied_when_the_next_episode_starts():
+    """pymunk's collision handlers keep a space in a reference cycle, and Chipmunk raises the
+    divide-by-zero flag as it separates the space's contacts. Emptied at the next reset, an old
+    space does that there and then; left to the garbage collector, it did so at a time of the
+    collector's choosing, inside whatever numpy call was running (in the many-maps run, the
+    map maker's thread), and numpy warned of a division by zero that was not its own."""
+    import gc
+
+    clear, raised = _divide_by_zero_flag()
+    env = PusherEnv(WAREHOUSE, **FREE)
+    gc.collect()
+    gc.disable()
+    try:
+        olds = []
+        for seed in range(8):
+            env.reset(seed=seed)
+            olds.append(env.scene.space)
+            for a in (1, 1, 1, 0, 0):  # drive into the object: contacts to separate
+                env.step(a)
+        env.reset(seed=99)
+        assert all(not (s.shapes or s.bodies or s.constraints) for s in olds)
+        del olds
+        clear()
+        found = gc.collect()
+        assert found > 0 and not raised()  # the spaces freed now had nothing left to separate
+    finally:
+        gc.enable()
+
+
 def test_physics_config_is_checked():
     with pytest.raises(ConfigError, match="substeps"):
         PhysicsConfig(substeps=0)

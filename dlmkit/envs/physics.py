@@ -212,6 +212,14 @@ class PushScene:
     def _build(self) -> None:
         """A new pymunk space with the walls, the obstacles, the robot and the object."""
         m, config = self.map, self.config
+        old = getattr(self, "space", None)
+        if old is not None:
+            # Emptied now, the last episode's space separates its contacts here rather than
+            # when the garbage collector frees it (its collision handlers hold it in a cycle).
+            # Chipmunk raises the floating-point divide-by-zero flag doing so; at a time the
+            # collector chooses, that could be inside a numpy call of another thread, which
+            # then warned of a division that was not its own.
+            old.remove(*old.constraints, *old.shapes, *old.bodies)
         space = pymunk.Space()
         space.gravity = (0.0, 0.0)
         space.damping = 1.0  # no global damping: the floor friction joints do that job
@@ -266,9 +274,9 @@ class PushScene:
             space.add(j)
 
         # begin/separate counters cost a few per cent; shape queries per step cost 25-50 %.
-        # They count into an object of this space's own: a discarded space may still call its
-        # handlers (pymunk separates its contacts when it is freed, at a time the garbage
-        # collector chooses), and must not touch the counts of the next episode.
+        # They count into an object of this space's own: a discarded space still calls its
+        # handlers (pymunk separates its contacts when it is emptied), and must not touch the
+        # counts of the next episode.
         self._contacts = c = _Contacts()
         space.on_collision(_ROBOT, _STATIC, begin=c.begin_robot, separate=c.end_robot)
         space.on_collision(_OBJECT, _STATIC, begin=c.begin_object, separate=c.end_object)
