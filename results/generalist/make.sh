@@ -3,11 +3,14 @@
 # generated maps and the named maps, and write this folder. Every step resumes: re-running
 # goes on with unfinished runs and untested (policy, map) pairs.
 # RUNS is where the runs go (default runs/generalist); SEEDS the training seeds (default 0 1 2);
-# the ablation's 50k snapshots are kept for seed 0.
+# MORE_SEEDS (default 3 4) the further seeds of uniform maps and FLRN. The ablation's 50k
+# policies are kept for seed 0, and the 60k policies of uniform maps and FLRN for every seed
+# (the budget comparison).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 RUNS=${RUNS:-runs/generalist}
 SEEDS=${SEEDS:-0 1 2}
+MORE_SEEDS=${MORE_SEEDS-3 4}
 HERE=results/generalist
 mkdir -p "$RUNS"
 
@@ -35,17 +38,33 @@ train() {
     run "$RUNS/$name-s$seed" "$seed" "$steps" --maps all:200@1000 --observation "$obs" \
         --curriculum "$cur" "$@"
 }
+# an arm trained to STEPS, its policy then kept in at50k/, at60k/ …, its label added to the
+# array named INTO: NAME OBSERVATION CURRICULUM SEED STEPS INTO
+snapshot() {
+    local -n into=$6
+    local at=$RUNS/at${5%000}k/$1-s$4
+    train "$1" "$2" "$3" "$4" "$5"
+    [ -f "$at/policy.pt" ] && { into+=("$1${5%000}k-s$4=$at"); return; }
+    if [ "$(python -c 'import json, sys; print(json.load(open(sys.argv[1]))["env_steps"])' \
+        "$RUNS/$1-s$4/summary.json")" -gt "$5" ]; then
+        echo "make.sh: $RUNS/$1-s$4 went past $5 steps before its policy there was kept" >&2
+        exit 2
+    fi
+    mkdir -p "$at"
+    cp "$RUNS/$1-s$4"/{policy.pt,config.json,summary.json} "$at/"
+    into+=("$1${5%000}k-s$4=$at")
+}
 arms=("mlrn-geo geodesic MLRN" "dr-geo geodesic NC" "dr-sense sensing NC" "mlrn-sense sensing MLRN")
-late=() early=() specialists=()
-for s in $SEEDS; do
+late=() early=() mid=() specialists=()
+for s in $SEEDS $MORE_SEEDS; do
     for arm in "${arms[@]}"; do
         set -- $arm
-        if [ "$s" = 0 ]; then
-            train "$1" "$2" "$3" "$s" 50000  # the ablation's budget: the policy kept at 50k steps
-            mkdir -p "$RUNS/at50k/$1-s$s"
-            [ -f "$RUNS/at50k/$1-s$s/policy.pt" ] ||
-                cp "$RUNS/$1-s$s"/{policy.pt,config.json,summary.json} "$RUNS/at50k/$1-s$s/"
-            early+=("${1}50k-s$s=$RUNS/at50k/$1-s$s")
+        [ "$1" = dr-geo ] || [[ " $SEEDS " == *" $s "* ]] || continue
+        if [ "$s" = 0 ]; then  # the ablation's budget: the policy kept at 50k steps
+            snapshot "$1" "$2" "$3" "$s" 50000 early
+        fi
+        if [ "$1" = dr-geo ]; then  # the budget comparison: the policy kept at 60k steps
+            snapshot "$1" "$2" "$3" "$s" 60000 mid
         fi
         if [ "$1-s$s" = mlrn-geo-s2 ]; then  # the timed run on both cores
             train "$1" "$2" "$3" "$s" 120000 --threads 2
@@ -55,8 +74,10 @@ for s in $SEEDS; do
         late+=("$1-s$s=$RUNS/$1-s$s")
     done
     # learnability over (family, band): 25 tasks, a map of the family uniformly
+    snapshot flrn-geo geodesic FLRN "$s" 60000 mid
     train flrn-geo geodesic FLRN "$s" 120000
     late+=("flrn-geo-s$s=$RUNS/flrn-geo-s$s")
+    [[ " $SEEDS " == *" $s "* ]] || continue
     # Syllabus's Learnability over the same (map, band) tasks, the same settings otherwise
     python $HERE/syllabus_arm.py "$RUNS/syl-geo-s$s" --seed "$s"
     late+=("syl-geo-s$s=$RUNS/syl-geo-s$s")
@@ -73,17 +94,20 @@ late+=("gs-geo-s0=$RUNS/gs-geo-s0")
 T=$HERE/transfer.py
 python $T "$RUNS"/t120 --heldout "$RUNS"/heldout --runs "${late[@]}"  # with both references
 python $T "$RUNS"/t50k --heldout "$RUNS"/heldout --references --runs "${early[@]}"
+python $T "$RUNS"/t60k --heldout "$RUNS"/heldout --references --runs "${mid[@]}"
 python $T "$RUNS"/tdepot --named depot --references --runs "${specialists[@]}"
-python $T "$RUNS"/transfer --merge "$RUNS"/t120 "$RUNS"/t50k "$RUNS"/tdepot \
+python $T "$RUNS"/transfer --merge "$RUNS"/t120 "$RUNS"/t50k "$RUNS"/t60k "$RUNS"/tdepot \
     --paired mlrn-geo:dr-geo flrn-geo:dr-geo mlrn-geo:syl-geo flrn-geo:syl-geo syl-geo:dr-geo \
-    mlrn-sense:dr-sense
+    mlrn-sense:dr-sense flrn-geo60k:dr-geo60k
 cp "$RUNS"/transfer/rows.csv "$HERE"/rows.csv
 cp "$RUNS"/transfer/summary.json "$HERE"/transfer.json
 cp "$RUNS"/transfer/table.md "$HERE"/table.md
 for arm in flrn-geo mlrn-geo syl-geo; do  # each against uniform, by how hard the map is
     python "$HERE"/by_difficulty.py "$HERE"/rows.csv "$arm" dr-geo && echo
 done > "$HERE"/by_difficulty.md
-python "$HERE"/figure.py "$HERE"/transfer.json -o "$HERE"/transfer.png
+figure=(dr-sense mlrn-sense dr-geo scripted field dr-geo50k dr-sense50k mlrn-sense50k mlrn-geo
+    syl-geo gs-geo flrn-geo)  # the 60k arms are in table.md
+python "$HERE"/figure.py "$HERE"/transfer.json -o "$HERE"/transfer.png --arms "${figure[@]}"
 # the shipped policy: MLRN with the geodesic observation, seed 0
 cp "$RUNS"/mlrn-geo-s0/{policy.pt,config.json,log.csv,summary.json} "$HERE"/
 dlmkit render examples/maps/nav2/depot.yaml --goal 5 7.5 --policy "$HERE"/policy.pt --seed 9 \
