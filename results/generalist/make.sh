@@ -87,6 +87,17 @@ for s in $SEEDS $MORE_SEEDS; do
         --observation geodesic --curriculum NC
     specialists+=("depot-nc-s$s=$out")
 done
+# the same learner where the reward is sparse (+1 on success, no shaping): FLRN against uniform
+for s in $SEEDS; do
+    for arm in "flrn-sparse FLRN" "dr-sparse NC"; do
+        set -- $arm
+        train "$1" geodesic "$2" "$s" 120000 --reward sparse
+        late+=("$1-s$s=$RUNS/$1-s$s")
+    done
+done
+# REV, the reverse curriculum, over the bins pooled across maps, maps uniform: sparse, seed 0
+train rev-sparse geodesic REV 0 120000 --reward sparse
+late+=("rev-sparse-s0=$RUNS/rev-sparse-s0")
 # GS over the many maps (bins of the total DLM pooled over maps, maps uniform), seed 0
 train gs-geo geodesic GS 0 120000
 late+=("gs-geo-s0=$RUNS/gs-geo-s0")
@@ -98,7 +109,8 @@ python $T "$RUNS"/t60k --heldout "$RUNS"/heldout --references --runs "${mid[@]}"
 python $T "$RUNS"/tdepot --named depot --references --runs "${specialists[@]}"
 python $T "$RUNS"/transfer --merge "$RUNS"/t120 "$RUNS"/t50k "$RUNS"/t60k "$RUNS"/tdepot \
     --paired mlrn-geo:dr-geo flrn-geo:dr-geo mlrn-geo:syl-geo flrn-geo:syl-geo syl-geo:dr-geo \
-    mlrn-sense:dr-sense flrn-geo60k:dr-geo60k
+    mlrn-sense:dr-sense flrn-geo60k:dr-geo60k flrn-sparse:dr-sparse \
+    rev-sparse:dr-sparse
 cp "$RUNS"/transfer/rows.csv "$HERE"/rows.csv
 cp "$RUNS"/transfer/summary.json "$HERE"/transfer.json
 cp "$RUNS"/transfer/table.md "$HERE"/table.md
@@ -106,7 +118,7 @@ for arm in flrn-geo mlrn-geo syl-geo; do  # each against uniform, by how hard th
     python "$HERE"/by_difficulty.py "$HERE"/rows.csv "$arm" dr-geo && echo
 done > "$HERE"/by_difficulty.md
 figure=(dr-sense mlrn-sense dr-geo scripted field dr-geo50k dr-sense50k mlrn-sense50k mlrn-geo
-    syl-geo gs-geo flrn-geo)  # the 60k arms are in table.md
+    syl-geo gs-geo flrn-geo)  # the dense reward; the 60k and sparse arms are in table.md
 python "$HERE"/figure.py "$HERE"/transfer.json -o "$HERE"/transfer.png --arms "${figure[@]}"
 # the shipped policy: MLRN with the geodesic observation, seed 0
 cp "$RUNS"/mlrn-geo-s0/{policy.pt,config.json,log.csv,summary.json} "$HERE"/
