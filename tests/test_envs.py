@@ -760,6 +760,27 @@ def test_the_last_episodes_space_is_emptied_when_the_next_episode_starts():
         gc.enable()
 
 
+def test_the_last_space_is_emptied_when_the_env_is_dropped():
+    """The env holds no reference cycle of its own: dropped, it is freed at once, and so is
+    its last space's content, not at the garbage collector's time."""
+    import gc
+
+    gc.collect()
+    gc.disable()
+    try:
+        for start in ("free", "dlm"):
+            env = PusherEnv(WAREHOUSE, object_start=start)
+            env.reset(seed=0)
+            for a in (1, 1, 1, 0, 0):
+                env.step(a)
+            last = env.scene.space
+            assert last.shapes and last.bodies
+            del env
+            assert not (last.shapes or last.bodies or last.constraints), start
+    finally:
+        gc.enable()
+
+
 def test_physics_config_is_checked():
     with pytest.raises(ConfigError, match="substeps"):
         PhysicsConfig(substeps=0)

@@ -24,6 +24,7 @@ Why it is built the way it is (each point was measured while the scene was built
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Sequence
 
 import numpy as np
@@ -158,6 +159,11 @@ def wall_pieces(boundary: np.ndarray, thickness: float = 1.0) -> list[np.ndarray
     return pieces
 
 
+def _empty(space: pymunk.Space) -> None:
+    """Take everything out of ``space``, separating its contacts now."""
+    space.remove(*space.constraints, *space.shapes, *space.bodies)
+
+
 def _vertices(piece: np.ndarray) -> list[tuple[float, float]]:
     return [(float(x), float(y)) for x, y in piece]
 
@@ -212,15 +218,17 @@ class PushScene:
     def _build(self) -> None:
         """A new pymunk space with the walls, the obstacles, the robot and the object."""
         m, config = self.map, self.config
-        old = getattr(self, "space", None)
-        if old is not None:
+        if getattr(self, "_emptier", None) is not None:
             # Emptied now, the last episode's space separates its contacts here rather than
             # when the garbage collector frees it (its collision handlers hold it in a cycle).
             # Chipmunk raises the floating-point divide-by-zero flag doing so; at a time the
             # collector chooses, that could be inside a numpy call of another thread, which
             # then warned of a division that was not its own.
-            old.remove(*old.constraints, *old.shapes, *old.bodies)
+            self._emptier()
         space = pymunk.Space()
+        # The same for the last space of all, when the scene is dropped.
+        self._emptier = weakref.finalize(self, _empty, space)
+        self._emptier.atexit = False
         space.gravity = (0.0, 0.0)
         space.damping = 1.0  # no global damping: the floor friction joints do that job
         space.collision_slop = config.collision_slop

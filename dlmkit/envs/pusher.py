@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import operator
 import os
+import weakref
 from collections.abc import Mapping
 from typing import Any
 
@@ -272,7 +273,9 @@ class PusherEnv(gym.Env):
         self.reward = Reward.of(cfg)
         self._object_contacts_count = cfg.contact_bodies == "both"
         self._dlm = dlm
-        self.tasks = tasks if tasks is not None else OneMap.of(m, self._sampler, cfg)
+        # The DLM's sampler is made on first need; asked for through a weak reference, so that
+        # the env and its task source hold no cycle and the env is freed once dropped.
+        self.tasks = tasks if tasks is not None else OneMap.of(m, _SamplerOf(self), cfg)
         self.task: Task | None = None  # the start of the current episode
         self.render_size, self.render_background = int(render_size), render_background
         self._renderer = None
@@ -369,9 +372,6 @@ class PusherEnv(gym.Env):
             np.tile(np.array(high, np.float32), 3),
             dtype=np.float32,
         )
-
-    def _sampler(self) -> StartSampler:
-        return StartSampler(self.dlm, self.map)
 
     @property
     def dlm(self):
@@ -531,3 +531,16 @@ class PusherEnv(gym.Env):
 
     def close(self) -> None:
         self._renderer = None
+
+
+class _SamplerOf:
+    """The start sampler of an env's DLM, made when first called."""
+
+    def __init__(self, env: PusherEnv) -> None:
+        self._env = weakref.ref(env)
+
+    def __call__(self) -> StartSampler:
+        env = self._env()
+        if env is None:
+            raise ConfigError("this task source's env was closed and dropped; draw from a new env")
+        return StartSampler(env.dlm, env.map)
