@@ -42,24 +42,27 @@ train() {
 # array named INTO: NAME OBSERVATION CURRICULUM SEED STEPS INTO
 snapshot() {
     local -n into=$6
-    local at=$RUNS/at${5%000}k/$1-s$4
+    local run=$RUNS/$1-s$4 at=$RUNS/at${5%000}k/$1-s$4
     train "$1" "$2" "$3" "$4" "$5"
-    [ -f "$at/policy.pt" ] && { into+=("$1${5%000}k-s$4=$at"); return; }
-    if [ "$(python -c 'import json, sys; print(json.load(open(sys.argv[1]))["env_steps"])' \
-        "$RUNS/$1-s$4/summary.json")" -gt "$5" ]; then
-        echo "make.sh: $RUNS/$1-s$4 went past $5 steps before its policy there was kept" >&2
-        exit 2
+    if [ ! -f "$at/policy.pt" ]; then
+        if [ "$(python -c 'import json, sys; print(json.load(open(sys.argv[1]))["env_steps"])' \
+            "$run/summary.json")" -gt "$5" ]; then
+            echo "make.sh: $run went past $5 steps before its policy there was kept" >&2
+            exit 2
+        fi
+        mkdir -p "$at"
+        cp "$run"/{policy.pt,config.json,summary.json} "$at/"
     fi
-    mkdir -p "$at"
-    cp "$RUNS/$1-s$4"/{policy.pt,config.json,summary.json} "$at/"
     into+=("$1${5%000}k-s$4=$at")
 }
+# whether seed $1 is one of SEEDS (the further seeds train uniform maps and FLRN alone)
+core_seed() { [[ " $SEEDS " == *" $1 "* ]]; }
 arms=("mlrn-geo geodesic MLRN" "dr-geo geodesic NC" "dr-sense sensing NC" "mlrn-sense sensing MLRN")
 late=() early=() mid=() specialists=()
 for s in $SEEDS $MORE_SEEDS; do
     for arm in "${arms[@]}"; do
         set -- $arm
-        [ "$1" = dr-geo ] || [[ " $SEEDS " == *" $s "* ]] || continue
+        [ "$1" = dr-geo ] || core_seed "$s" || continue
         if [ "$s" = 0 ]; then  # the ablation's budget: the policy kept at 50k steps
             snapshot "$1" "$2" "$3" "$s" 50000 early
         fi
@@ -77,7 +80,7 @@ for s in $SEEDS $MORE_SEEDS; do
     snapshot flrn-geo geodesic FLRN "$s" 60000 mid
     train flrn-geo geodesic FLRN "$s" 120000
     late+=("flrn-geo-s$s=$RUNS/flrn-geo-s$s")
-    [[ " $SEEDS " == *" $s "* ]] || continue
+    core_seed "$s" || continue
     # Syllabus's Learnability over the same (map, band) tasks, the same settings otherwise
     python $HERE/syllabus_arm.py "$RUNS/syl-geo-s$s" --seed "$s"
     late+=("syl-geo-s$s=$RUNS/syl-geo-s$s")
