@@ -113,3 +113,25 @@ def test_on_the_real_trainer_it_draws_maps_of_the_chosen_family_and_resumes_exac
         assert (float(r["band_low"]), float(r["band_high"])) == pytest.approx(c.band())
         c.update(r["success"] == "1", map_index=names.index(r["map"]))
     assert_resume_is_exact(cfg, tmp_path / "cut", log, at=4)
+
+
+def test_fdr_draws_families_then_bins_uniformly_whatever_their_sizes_or_outcomes():
+    labels = ["rooms"] * 9 + ["halls"]  # nine maps of one family, one of the other
+    draws = {}
+    for name in ("FDR", "FLRN"):
+        c = preset(name, seed=4)
+        c.bind_groups(labels)
+        for _ in range(20):  # the rooms' easiest bin is mastered
+            c.record((1, 0), True)
+        got = []
+        for _ in range(5000):
+            m = c.next_map(10)
+            got.append((labels[m], round(c.band()[0] * c.bins)))
+        draws[name] = got
+    fdr = draws["FDR"]
+    n, p = len(fdr), 1 / 10  # 2 families × 5 bins, each drawn with probability 1/10
+    for family in ("rooms", "halls"):
+        for b in range(5):
+            assert abs(fdr.count((family, b)) - n * p) < 4 * np.sqrt(n * p * (1 - p))
+    # FLRN, on the same outcomes, turns away from the mastered task
+    assert draws["FLRN"].count(("rooms", 0)) < 0.6 * fdr.count(("rooms", 0))

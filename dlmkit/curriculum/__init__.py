@@ -18,7 +18,8 @@ band. Plain Python and NumPy only: no torch, gymnasium or pymunk.
 - :class:`MapLearnability`: (map, bin) tasks of a many-maps run by learnability, with a share
   of fresh maps (MLRN).
 - :class:`FamilyLearnability`: (family, bin) tasks of a many-maps run by learnability, a map of
-  the family uniformly (FLRN).
+  the family uniformly (FLRN); with every task drawn uniformly, domain randomisation balanced
+  over families (FDR).
 
 Examples
 --------

@@ -1,5 +1,5 @@
 """Named curricula: the paper's Table 4 (NC, UU1 … CCD3, PP1, PP2) and dlmkit's own (PP1Q,
-PP2Q, GS, PP1A, PP1QA, LRN, REV, MLRN, FLRN).
+PP2Q, GS, PP1A, PP1QA, LRN, REV, MLRN, FLRN, FDR).
 
 Manual names are partition + lengths: U / CV / CC (uniform, convex, concave region partition,
 eq. 12) followed by U1, U2 (uniform lengths), I1–I3 (increasing), D1–D3 (decreasing).
@@ -44,7 +44,7 @@ _N_UNIT = 500
 
 
 #: dlmkit's own presets, after the paper's.
-_OWN = ("PP1Q", "PP2Q", "GS", "PP1A", "PP1QA", "LRN", "REV", "MLRN", "FLRN")
+_OWN = ("PP1Q", "PP2Q", "GS", "PP1A", "PP1QA", "LRN", "REV", "MLRN", "FLRN", "FDR")
 
 #: dlmkit's presets that are a curriculum at its defaults, seeded, with the paper's budget.
 _SEEDED: dict[str, type[BinnedCurriculum]] = {
@@ -79,7 +79,7 @@ def preset(
     ----------
     name : str
         ``NC``, ``UU1`` … ``CCD3``, ``PP1``, ``PP2``, or one of dlmkit's own: ``PP1Q``,
-        ``PP2Q``, ``GS``, ``PP1A``, ``PP1QA``, ``LRN``, ``REV``, ``MLRN``, ``FLRN``.
+        ``PP2Q``, ``GS``, ``PP1A``, ``PP1QA``, ``LRN``, ``REV``, ``MLRN``, ``FLRN``, ``FDR``.
     episodes : int, optional
         The training budget; default the paper's: 1000 episodes, 2000 for PP2 and PP2Q. A
         manual schedule shorter than the budget keeps its last band; ADE stops at the budget
@@ -88,7 +88,7 @@ def preset(
         Start and end of every linear ε decay (default 1.0 -> 0.1).
     seed : int or sequence of int, optional
         Seed of the curriculum's own random stream, for the presets that draw (``GS``,
-        ``LRN``, ``REV``, ``MLRN``, ``FLRN``); the others are deterministic and take none.
+        ``LRN``, ``REV``, ``MLRN``, ``FLRN``, ``FDR``); the others are deterministic and take none.
         None draws fresh entropy: give one for a run that can be remade (``dlmkit train``
         derives it from its ``--seed``).
     **overrides
@@ -107,6 +107,10 @@ def preset(
     the goal outward). ``MLRN`` is :class:`MapLearnability`: (map, bin) tasks of a
     many-maps run by p(1 - p), with a share of fresh maps; ``FLRN`` is
     :class:`FamilyLearnability`: (family, bin) tasks by p(1 - p), a map of the family uniformly.
+    ``FDR`` is FLRN drawing every task uniformly (``explore=1``): a family uniformly, a map of
+    it uniformly, a start uniformly (the bins hold equal numbers of start cells). It is domain
+    randomisation balanced over families, the control that tells FLRN's learnability apart
+    from its balancing of families when a run's families have unequal numbers of maps.
 
     Raises
     ------
@@ -146,6 +150,10 @@ def preset(
     if key in ("PP1A", "PP1QA"):
         return preset(
             key[:-1], episodes=episodes, epsilon=epsilon, **{"gate": "reachable", **overrides}
+        )
+    if key == "FDR":
+        return preset(
+            "FLRN", episodes=episodes, epsilon=epsilon, seed=seed, **{"explore": 1.0, **overrides}
         )
     if isinstance(key, str) and key in _SEEDED:
         return _SEEDED[key](

@@ -91,7 +91,7 @@ class DQNConfig:
     curriculum: str = option(
         "PP1",
         "curriculum preset: NC, UU1 ... CCD3, PP1, PP2 (the paper's), PP1Q, PP2Q, GS, PP1A, "
-        "PP1QA, LRN, REV, MLRN and FLRN (over maps or families and bands, with --maps), or "
+        "PP1QA, LRN, REV, MLRN, FLRN and FDR (over maps or families and bands, with --maps), or "
         "band:LOW:HIGH (a fixed band of the total DLM)",
     )
     episodes: int | None = option(
