@@ -307,6 +307,21 @@ def test_importing_syllabus_through_dlmkit_leaves_numpys_error_state_alone():
     assert r.returncode == 0, r.stderr[-500:]
 
 
+def test_a_process_that_imports_syllabus_through_dlmkit_ends_without_a_leaked_block():
+    import subprocess
+    import sys
+
+    def stderr(code):
+        run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+        assert run.returncode == 0, run.stderr[-500:]
+        return run.stderr
+
+    leak = "leaked shared_memory"
+    assert leak in stderr("import syllabus.core")  # Syllabus alone leaves its counter's block
+    assert leak not in stderr("import dlmkit.envs.syllabus")
+    assert leak not in stderr("import dlmkit.rl.syllabus; import syllabus.curricula")
+
+
 def test_the_generalists_syllabus_arm_trains_with_its_label_and_resumes(maps, tmp_path):
     import subprocess
     import sys

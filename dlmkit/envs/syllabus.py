@@ -38,11 +38,18 @@ Traps of syllabus-rl 0.7 that this module steps round:
   it is then uniform sampling.
 * Sampling (``Curriculum.sample``, ``GymnasiumEvaluationWrapper``'s task order) uses NumPy's
   global generator: seed it (``numpy.random.seed``) for repeatable runs.
+* Importing ``syllabus.core`` makes a shared-memory block (``GymnasiumEvaluationWrapper``'s
+  instance counter) that nothing unlinks, so the process ends with a resource_tracker warning
+  of a leaked block. When this module is what first imports Syllabus, the block is unlinked
+  at the process's exit.
 """
 
 from __future__ import annotations
 
+import atexit
 import operator
+import os
+import sys
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -55,6 +62,7 @@ from ..curriculum.base import LAYERS, MODES, Band, check_choice, check_fraction,
 from ..errors import CheckpointError, ConfigError
 
 _NUMPY_ERRORS = np.geterr()
+_COUNTER_MADE_HERE = "syllabus.core.evaluator" not in sys.modules
 from syllabus.core import Curriculum as SyllabusBase  # noqa: E402, F401  (for dlmkit.rl.syllabus)
 from syllabus.core import Evaluator, GymnasiumEvaluationWrapper, TaskWrapper  # noqa: E402
 from syllabus.curricula import Learnability as SyllabusLearnability  # noqa: E402
@@ -63,6 +71,22 @@ from syllabus.task_space import MultiDiscreteTaskSpace  # noqa: E402
 # syllabus.curricula's PLR sampler calls np.seterr(all="raise") when it is imported, which
 # would turn every harmless floating-point flag of the process (GEOS raises some) into an error
 np.seterr(**_NUMPY_ERRORS)
+
+
+def _unlink_counter(pid: int) -> None:
+    """Unlink Syllabus's import-time counter block in the process that made it."""
+    if os.getpid() != pid:
+        return
+    block = GymnasiumEvaluationWrapper.env_count.shm
+    block.close()
+    try:
+        block.unlink()
+    except FileNotFoundError:
+        pass
+
+
+if _COUNTER_MADE_HERE:
+    atexit.register(_unlink_counter, os.getpid())
 
 __all__ = [
     "MapBands",
