@@ -3,9 +3,9 @@
 # generated maps and the named maps, and write this folder. Every step resumes: re-running
 # goes on with unfinished runs and untested (policy, map) pairs.
 # RUNS is where the runs go (default runs/generalist); SEEDS the training seeds (default 0 1 2);
-# MORE_SEEDS (default 3 4) the further seeds of uniform maps and FLRN. The ablation's 50k
-# policies are kept for seed 0, and the 60k policies of uniform maps and FLRN for every seed
-# (the budget comparison).
+# MORE_SEEDS (default 3 4) the further seeds of uniform maps, FLRN and the skewed set's arms
+# (Syllabus's apart). The ablation's 50k policies are kept for seed 0, and the 60k policies of
+# uniform maps and FLRN for every seed (the budget comparison).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 RUNS=${RUNS:-runs/generalist}
@@ -98,6 +98,20 @@ for s in $SEEDS; do
         late+=("$1-s$s=$RUNS/$1-s$s")
     done
 done
+# a skewed set of training maps: 200 of each easy family, 20 of halls and 20 of clutter (the
+# hard ones); uniform maps, families balanced (FDR) and FLRN over it, then Syllabus's
+# Learnability over its (map, band) tasks with the same settings (those of dr-skew-s0's run)
+SKEW=(rooms,shelves,corridors:200@1000 halls,clutter:20@1000)
+for s in $SEEDS $MORE_SEEDS; do
+    for arm in "dr-skew NC" "fdr-skew FDR" "flrn-skew FLRN"; do
+        set -- $arm
+        run "$RUNS/$1-s$s" "$s" 120000 --maps "${SKEW[@]}" --observation geodesic --curriculum "$2"
+        late+=("$1-s$s=$RUNS/$1-s$s")
+    done
+    core_seed "$s" || continue
+    python $HERE/syllabus_arm.py "$RUNS/syl-skew-s$s" --seed "$s" --like "$RUNS/dr-skew-s0/config.json"
+    late+=("syl-skew-s$s=$RUNS/syl-skew-s$s")
+done
 # REV, the reverse curriculum, over the bins pooled across maps, maps uniform: sparse, seed 0
 train rev-sparse geodesic REV 0 120000 --reward sparse
 late+=("rev-sparse-s0=$RUNS/rev-sparse-s0")
@@ -113,12 +127,16 @@ python $T "$RUNS"/tdepot --named depot --references --runs "${specialists[@]}"
 python $T "$RUNS"/transfer --merge "$RUNS"/t120 "$RUNS"/t50k "$RUNS"/t60k "$RUNS"/tdepot \
     --paired mlrn-geo:dr-geo flrn-geo:dr-geo mlrn-geo:syl-geo flrn-geo:syl-geo syl-geo:dr-geo \
     mlrn-sense:dr-sense flrn-geo60k:dr-geo60k flrn-sparse:dr-sparse \
-    rev-sparse:dr-sparse
+    rev-sparse:dr-sparse flrn-skew:dr-skew fdr-skew:dr-skew flrn-skew:fdr-skew \
+    flrn-skew:syl-skew syl-skew:dr-skew
 cp "$RUNS"/transfer/rows.csv "$HERE"/rows.csv
 cp "$RUNS"/transfer/summary.json "$HERE"/transfer.json
 cp "$RUNS"/transfer/table.md "$HERE"/table.md
-for arm in flrn-geo mlrn-geo syl-geo; do  # each against uniform, by how hard the map is
-    python "$HERE"/by_difficulty.py "$HERE"/rows.csv "$arm" dr-geo && echo
+# each curriculum against its control, by how hard the map is
+for pair in "flrn-geo dr-geo" "mlrn-geo dr-geo" "syl-geo dr-geo" "flrn-skew dr-skew" \
+    "flrn-skew fdr-skew"; do
+    # shellcheck disable=SC2086
+    python "$HERE"/by_difficulty.py "$HERE"/rows.csv $pair && echo
 done > "$HERE"/by_difficulty.md
 figure=(dr-sense mlrn-sense dr-geo scripted field dr-geo50k dr-sense50k mlrn-sense50k mlrn-geo
     syl-geo gs-geo flrn-geo)  # the dense reward; the 60k and sparse arms are in table.md

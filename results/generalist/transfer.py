@@ -101,8 +101,17 @@ def main(argv=None) -> None:
     write(args.out, rows)
 
 
-#: The figures compared between arms, paired by training seed.
-PAIRED_FIGURES = ("generated", "worst_10", "warehouse", "hall", "depot")
+#: The figures compared between arms, paired by training seed: the held-out mean, its worst
+#: 10 %, the named maps, and the two hardest families alone.
+PAIRED_FIGURES = (
+    "generated",
+    "worst_10",
+    "warehouse",
+    "hall",
+    "depot",
+    "family:clutter",
+    "family:halls",
+)
 
 
 def paired_table(rows: list[dict], pairs: list[str]) -> tuple[dict, str]:
