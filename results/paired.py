@@ -2,6 +2,9 @@
 seed by seed, with a t 95 % interval over seeds.
 
     python results/paired.py runs/wh-sparse NC PP1 GS      # every pair, the first minus the rest
+
+``--table FILE`` adds the seeds of a committed ``table.json`` that the folder does not hold
+(its rows' ``per_seed``), for a table whose earlier runs are no longer at hand.
 """
 
 from __future__ import annotations
@@ -21,14 +24,29 @@ def results(out: Path, preset: str, name: str) -> dict[int, dict]:
     return found
 
 
+def table_results(table: Path, preset: str) -> dict[int, dict]:
+    """The per-seed results of one preset's row of a ``dlmkit table4`` table.json."""
+    found = {}
+    for row in json.loads(table.read_text()):
+        if row["preset"] == preset:
+            for seed, frac in zip(row["seeds"], row["per_seed"], strict=True):
+                k, n = map(int, frac.split("/"))
+                found[int(seed)] = {"successes": k, "success_rate": k / n}
+    return found
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("presets", nargs="+")
     ap.add_argument("--best", action="store_true", help="compare best-eval.json")
+    ap.add_argument("--table", type=Path, help="a table.json whose other seeds to add")
     args = ap.parse_args()
     name = "best-eval.json" if args.best else "eval.json"
     runs = {p: results(args.out, p, name) for p in args.presets}
+    if args.table:
+        for p in args.presets:
+            runs[p] = {**table_results(args.table, p), **runs[p]}
     print("| preset | per seed (successes / 200) | mean (t 95 % over seeds) |")
     print("|---|---|---|")
     for p, by_seed in runs.items():

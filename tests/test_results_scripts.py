@@ -364,3 +364,58 @@ def test_by_difficulty_groups_maps_by_one_seed_and_compares_on_the_others(tmp_pa
         [sys.executable, str(script), str(rows), "nope", "dr"], capture_output=True, text=True
     )
     assert r.returncode != 0 and "no held-out rows for nope" in r.stderr
+
+
+def test_a_sweep_started_from_shipped_records_trains_only_the_runs_they_lack(tmp_path):
+    """results/records.py ships each finished run's config, log and test (no policy, no
+    checkpoint); a later sweep over them keeps those runs and trains the rest, and its table
+    holds the shipped runs' rows as the first sweep wrote them."""
+    pytest.importorskip("torch")
+    from .conftest import run_cli as dlmkit
+
+    def sweep(out, *presets):
+        args = ["table4", "--out", out, "--map", "room", "--presets", *presets, "--seeds", 0]
+        r = dlmkit(*args, "--episodes", 2, "--test-episodes", 3, "--no-progress", "--jobs", 1)
+        assert r.returncode == 0, r.stderr
+        return r.stderr
+
+    def records(src, dst):
+        script = ROOT / "results" / "records.py"
+        r = subprocess.run([sys.executable, str(script), str(src), str(dst)], capture_output=True,
+                           text=True, timeout=120)  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        return r.stdout
+
+    first, shipped, later = tmp_path / "first", tmp_path / "shipped", tmp_path / "later"
+    sweep(first, "NC", "band:0:0.5")
+    assert records(first, shipped) == f"2 run records copied to {shipped}\n"
+    assert records(first, shipped) == f"0 run records copied to {shipped}\n"  # nothing undone
+    for run in shipped.glob("tuned-*"):
+        assert sorted(f.name for f in run.iterdir()) == ["config.json", "eval.json", "log.csv"]
+    assert (shipped / "sittings.jsonl").read_text() == (first / "sittings.jsonl").read_text()
+
+    records(shipped, later)
+    err = sweep(later, "NC", "band:0:0.5", "band:0.5:1")
+    assert "1 done, 0 running, 0 failed, 0 waiting, 2 kept" in err, err
+    assert not (later / "tuned-NC-s0" / "policy.pt").exists()
+    assert (later / "tuned-BAND:0.5:1-s0" / "policy.pt").exists()
+    rows = {r["preset"]: r for r in json.loads((later / "table.json").read_text())}
+    for row in json.loads((first / "table.json").read_text()):
+        assert rows[row["preset"]] == row
+    assert len((later / "sittings.jsonl").read_text().splitlines()) == 2  # the first's, its own
+
+
+def test_paired_adds_the_seeds_of_a_committed_table_that_the_folder_lacks(tmp_path):
+    pytest.importorskip("torch")
+    runs = tmp_path / "runs"
+    for preset, ks in {"NC": [80, 90], "REV": [100, 95]}.items():
+        for seed, k in enumerate(ks):
+            _tuned_run(runs, preset, seed, k)
+    table = tmp_path / "table.json"
+    table.write_text(json.dumps([_row("NC", [1, 2, 3]), _row("REV", [4, 5, 6])]))  # seeds 0-2
+    r = subprocess.run([sys.executable, str(ROOT / "results" / "paired.py"), str(runs), "NC",
+                        "REV", "--table", str(table)], capture_output=True, text=True,
+                       timeout=120)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "| NC | 80, 90, 3 |" in r.stdout and "| REV | 100, 95, 6 |" in r.stdout  # folder first
+    assert "| REV − NC | 0, 1, 2 | +10.0, +2.5, +1.5 |" in r.stdout

@@ -19,7 +19,8 @@ HELP = "run the paper's Table 4 presets over seeds and tabulate their test succe
 DESCRIPTION = (
     "Train, test and tabulate curriculum presets over seeds (the paper's Table 4). Runs go "
     "into OUT/SETTING-PRESET-sSEED, --jobs of them at once, each claimed before it starts (two "
-    "sweeps over one OUT never train a run twice); finished runs are kept, unfinished ones "
+    "sweeps over one OUT never train a run twice); finished runs (their tests written) are kept, "
+    "unfinished ones "
     "resumed, so the command can be re-run after an interruption. Writes OUT/table.md, "
     "table.csv, table.json (with the dlmkit train and eval arguments of each row's runs), "
     "table.png (the rows with their intervals and the paper's values) and curves.png (grouped "

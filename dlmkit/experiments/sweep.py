@@ -4,8 +4,9 @@ lost when a worker dies.
 Each run is a folder under the sweep's ``out``. Before a worker starts a run it **claims** the
 folder (:class:`~dlmkit.experiments.claim.Claim`), so two sweeps over the same folder, on one
 machine or on the nodes of a Ray cluster, never train one run twice; a claim whose holder is
-gone is taken over. A finished run (its tests written) is never redone; an unfinished one
-resumes from its checkpoint.
+gone is taken over. A finished run (its tests written) is never redone, whether or not its
+policy is still there (a run's record: its config, log and tests); an unfinished one resumes
+from its checkpoint.
 """
 
 from __future__ import annotations
@@ -47,10 +48,10 @@ class RunSpec:
 
 
 def finished(spec: RunSpec) -> bool:
-    """Trained and every test written."""
+    """Every test written, none to write again: the policy is needed only to write a test, so
+    a run kept as its record (config, log and tests) is finished too."""
     d = Path(spec.folder)
-    tests = all((d / f).exists() for _, _, f in spec.tests)
-    return (d / "policy.pt").exists() and tests and not spec.redo
+    return all((d / f).exists() for _, _, f in spec.tests) and not spec.redo
 
 
 def run_one(spec: RunSpec, threads: int = 1) -> str:

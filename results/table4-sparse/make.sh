@@ -6,17 +6,20 @@
 # with the dense table there.
 # RUNS is the sweep's folder (default runs/table4-sparse); re-running resumes; COLLECT=1 only
 # tabulates; the tables here are replaced only by one with every row and seed they hold,
-# trained and tested the same way (FORCE=1 replaces them anyway).
+# trained and tested the same way (FORCE=1 replaces them anyway). runs/ here holds the record
+# of every finished run (config, log, test): the sweep starts from them and trains the rest.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 RUNS=${RUNS:-runs/table4-sparse}
 HERE=results/table4-sparse
 T4=results/table4
 
+python results/records.py "$HERE"/runs "$RUNS" > /dev/null
 # shellcheck disable=SC2046
 OMP_NUM_THREADS=1 dlmkit table4 --presets ALL GS LRN REV PP1A --seeds 0 1 2 --setting tuned \
     --reward sparse --observation geodesic --no-progress --out "$RUNS" ${COLLECT:+--collect} \
     > /dev/null
+python results/records.py "$RUNS" "$HERE"/runs
 if [ -z "${FORCE:-}" ] && [ -e "$HERE"/table.json ]; then
     python $T4/may_replace.py "$HERE"/table.json "$RUNS"/table.json
 fi
