@@ -161,13 +161,16 @@ def throughput(steps: int, repeats: int) -> list[dict]:
 
 def first_80(episodes: int, seed: int) -> dict:
     """Wall time until the greedy policy first passes 80 % on 50 test starts anywhere on the
-    warehouse (the paper's test), tuned setting, no curriculum, a test every 50 episodes."""
+    warehouse (the paper's test), tuned setting with the paper's reward and observation (those
+    of the 8-seed NC runs in docs/experiments.md), no curriculum, a test every 50 episodes."""
     from dlmkit.rl.settings import setting
     from dlmkit.rl.trainer import train
 
     cfg = setting(
         "tuned",
         curriculum="NC",
+        reward="euclidean",
+        observation="paper",
         episodes=episodes,
         seed=seed,
         eval_every=50,

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Sparse reward on the warehouse (`--reward sparse`: +1 on success and the contact penalty, no
 # shaping) at one budget for every arm: 100 000 env steps, 2.6 times the 38 638 of a dense
-# 1000-episode NC run (results/table4, NC seed 0). NC beside the curricula that follow the
-# learner; the tuned setting with the geodesic observation; the 200-start test.
+# 1000-episode NC run (results/table4, the mean of NC's three seeds). NC beside the curricula
+# that follow the learner; the tuned setting with the geodesic observation; the 200-start test.
 # Then the hall: REV against NC at the same budget (2.6 times the 38 133 steps of
 # results/hall/nc-s0), into hall/.
 # SEEDS (default 0 1 2 3 4) and PRESETS (default NC GS LRN REV PP1A) choose the runs; RUNS and
