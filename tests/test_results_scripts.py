@@ -73,6 +73,18 @@ def test_compare_on_a_partial_table(tmp_path):
     assert "PP2 - NC2000: +6.0 [-6.7, +18.7] points (seeds +5.0, +7.0)" in r.stdout
 
 
+def test_compare_on_one_seed_per_row_says_what_it_cannot_tell(tmp_path):
+    names = ["NC", "UU1", "UU2", "UI1", "UD1"]
+    (tmp_path / "table.json").write_text(json.dumps([_row(n, [100 + k]) for k, n in
+                                                     enumerate(names)]))  # fmt: skip
+    r = _script("compare.py", tmp_path / "table.json")
+    assert r.returncode == 0 and "Warning" not in r.stderr, r.stderr
+    assert "one-way ANOVA over their per-seed rates: n/a (one seed per row)" in r.stdout
+    assert "no seed-to-seed SD (one seed per row)" in r.stdout and "nan" not in r.stdout
+    assert "by stage lengths: decreasing: 0.520 (paper 0.705, 1 row);" in r.stdout
+    assert "UD1 - NC: +2.0 (one seed)" in r.stdout
+
+
 @pytest.fixture
 def two_runs(tmp_path):
     pytest.importorskip("torch")

@@ -103,13 +103,17 @@ def main() -> None:
             f"(p {p_rho:.2f}), Kendall tau {tau:+.2f} (p {p_tau:.2f})"
         )
         groups = [list(per_seed(rows[n]).values()) for n in manual]
-        f, p_f = stats.f_oneway(*groups)
         spread = np.ptp(x)
-        within = np.sqrt(np.mean([np.var(g, ddof=1) for g in groups if len(g) > 1]))
+        if any(len(g) > 1 for g in groups):
+            f, p_f = stats.f_oneway(*groups)
+            within = np.sqrt(np.mean([np.var(g, ddof=1) for g in groups if len(g) > 1]))
+            anova = f"F {f:.2f}, p {p_f:.2f}"
+            sd = f"seed-to-seed SD within a row {100 * within:.1f} points"
+        else:
+            anova, sd = "n/a (one seed per row)", "no seed-to-seed SD (one seed per row)"
         print(
-            f"do the manual curricula differ? one-way ANOVA over their per-seed rates: F {f:.2f}, "
-            f"p {p_f:.2f}; row means span {100 * spread:.1f} points, seed-to-seed SD within a "
-            f"row {100 * within:.1f} points (paper's rows span "
+            f"do the manual curricula differ? one-way ANOVA over their per-seed rates: {anova}; "
+            f"row means span {100 * spread:.1f} points, {sd} (paper's rows span "
             f"{100 * (max(y) - min(y)):.1f} points)"
         )
         steps = {
@@ -132,7 +136,7 @@ def main() -> None:
                 members = [n for n in manual if group(n) == g]
                 ours_g = np.mean([rows[n]["mean_rate"] for n in members])
                 paper_g = np.mean([paper[n] for n in members])
-                parts.append(f"{g}: {ours_g:.3f} (paper {paper_g:.3f}, {len(members)} rows)")
+                parts.append(f"{g}: {ours_g:.3f} (paper {paper_g:.3f}, {_count(members, 'row')})")
             print(f"by {key}: " + "; ".join(parts))
         print()
 
@@ -173,7 +177,7 @@ def by_start(folder: Path) -> None:
         if len(won):
             print(
                 f"  {label}: near {won[:, ~far].mean():.3f}, far {won[:, far].mean():.3f} "
-                f"({len(won)} runs)"
+                f"({_count(won, 'run')})"
             )
     every = np.array([o for v in runs.values() for o in v])
     fail = 1 - every.mean(axis=0)  # share of runs that fail each start
@@ -188,6 +192,10 @@ def by_start(folder: Path) -> None:
         f"{np.median(clearance[~hard]):.2f}; median Euclidean ratio {np.median(ratio[hard]):.2f} "
         f"and {np.median(ratio[~hard]):.2f}"
     )
+
+
+def _count(things, noun: str) -> str:
+    return f"{len(things)} {noun}{'' if len(things) == 1 else 's'}"
 
 
 if __name__ == "__main__":
