@@ -28,8 +28,8 @@ def copy_records(src: Path, dst: Path) -> list[str]:
     copied = []
     for run in sorted(p.parent for p in src.glob("*/eval.json")):
         to = dst / run.name
-        if (to / "eval.json").exists() or (run / "CLAIM").exists():
-            continue
+        if (to / "eval.json").exists() or (run / "CLAIM").exists() or (to / "CLAIM").exists():
+            continue  # finished there already, or still being written on either side
         to.mkdir(parents=True, exist_ok=True)
         tests = sorted(run.glob("*eval*.json"), key=lambda f: f.name == "eval.json")
         for f in [run / name for name in RECORD if (run / name).exists()] + tests:
