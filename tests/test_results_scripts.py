@@ -66,15 +66,15 @@ def test_compare_on_a_partial_table(tmp_path):
     extra = f"NC2000={tmp_path / 'nc2000.json'}"
     r = _script("compare.py", tmp_path / "table.json", "--extra", extra)
     assert r.returncode == 0, r.stderr
-    assert "rows: 4 of 27; manual curricula: 1 of 24" in r.stdout
+    assert "rows: 3 of 27 (and 1 more: NC2000); manual curricula: 1 of 24" in r.stdout
     assert "PP2 - PP1: n/a (a row is missing)" in r.stdout
-    assert "| NC2000 | 0.815 | nan |" in r.stdout
+    assert "| NC2000 | 0.815 | — |" in r.stdout
     # t(1) = 12.706, SD of (5, 7) = sqrt(2): 6 ± 12.7
     assert "PP2 - NC2000: +6.0 [-6.7, +18.7] points (seeds +5.0, +7.0)" in r.stdout
 
 
 def test_compare_on_one_seed_per_row_says_what_it_cannot_tell(tmp_path):
-    names = ["NC", "UU1", "UU2", "UI1", "UD1"]
+    names = ["NC", "UU1", "UU2", "UI1", "UD1", "GS"]
     (tmp_path / "table.json").write_text(json.dumps([_row(n, [100 + k]) for k, n in
                                                      enumerate(names)]))  # fmt: skip
     r = _script("compare.py", tmp_path / "table.json")
@@ -82,7 +82,9 @@ def test_compare_on_one_seed_per_row_says_what_it_cannot_tell(tmp_path):
     assert "one-way ANOVA over their per-seed rates: n/a (one seed per row)" in r.stdout
     assert "no seed-to-seed SD (one seed per row)" in r.stdout and "nan" not in r.stdout
     assert "by stage lengths: decreasing: 0.520 (paper 0.705, 1 row);" in r.stdout
-    assert "UD1 - NC: +2.0 (one seed)" in r.stdout
+    assert "UD1 - NC: +2.0 (one seed)" in r.stdout  # the best manual row
+    assert "rows: 5 of 27 (and 1 more: GS);" in r.stdout and "| GS | 0.525 | — |" in r.stdout
+    assert "GS - NC: +2.5 (one seed)" in r.stdout  # dlmkit's own curricula against NC
 
 
 @pytest.fixture

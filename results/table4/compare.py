@@ -72,13 +72,19 @@ def main() -> None:
         extra.append(name)
     paper = {n: PAPER_TABLE4[n][0] / 200 for n in PAPER_TABLE4}
     manual = [n for n in MANUAL if n in rows]
-    print(f"rows: {len(rows)} of 27; manual curricula: {len(manual)} of 24\n")
+    own = [n for n in rows if n not in PAPER_TABLE4 and n not in extra]  # dlmkit's curricula
+    more = f" (and {len(own) + len(extra)} more: {', '.join(own + extra)})" if own or extra else ""
+    print(
+        f"rows: {sum(n in PAPER_TABLE4 for n in rows)} of 27{more}; manual curricula: "
+        f"{len(manual)} of 24\n"
+    )
 
     print("| row | dlmkit (mean over seeds) | paper |")
     print("|---|---|---|")
-    for n in ("NC", "PP1", "PP2", *extra):
+    for n in ("NC", "PP1", "PP2", *own, *extra):
         if n in rows:
-            print(f"| {n} | {rows[n]['mean_rate']:.3f} | {paper.get(n, float('nan')):.3f} |")
+            theirs = f"{paper[n]:.3f}" if n in paper else "—"  # not a row of the paper's
+            print(f"| {n} | {rows[n]['mean_rate']:.3f} | {theirs} |")
     if manual:
         ours = sorted(manual, key=lambda n: rows[n]["mean_rate"])
         theirs = sorted(manual, key=lambda n: paper[n])
@@ -143,7 +149,8 @@ def main() -> None:
     print("paired by seed:")
     best = max(manual, key=lambda n: rows[n]["mean_rate"]) if manual else None
     pairs = [("PP2", "PP1"), ("PP1", "NC"), ("PP2", "NC"), (best, "NC")]
-    for a, b in pairs + [("PP2", name) for name in extra]:
+    pairs += [(name, "NC") for name in own] + [("PP2", name) for name in extra]
+    for a, b in pairs:
         if a is not None:
             print(f"  {a} - {b}: {paired(rows, a, b)}")
 
