@@ -83,8 +83,8 @@ def main() -> None:
     print("|---|---|---|")
     for n in ("NC", "PP1", "PP2", *own, *extra):
         if n in rows:
-            theirs = f"{paper[n]:.3f}" if n in paper else "—"  # not a row of the paper's
-            print(f"| {n} | {rows[n]['mean_rate']:.3f} | {theirs} |")
+            in_paper = f"{paper[n]:.3f}" if n in paper else "—"  # not a row of the paper's
+            print(f"| {n} | {rows[n]['mean_rate']:.3f} | {in_paper} |")
     if manual:
         ours = sorted(manual, key=lambda n: rows[n]["mean_rate"])
         theirs = sorted(manual, key=lambda n: paper[n])
