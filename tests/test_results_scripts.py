@@ -54,6 +54,9 @@ def test_compare_orders_the_rows_against_the_papers(tmp_path):
     # PP2 - PP1 = (181 - 174) / 200 at every seed: 3.5 points, no spread
     assert "PP2 - PP1: +3.5 [+3.5, +3.5] points (seeds +3.5, +3.5, +3.5)" in out
     assert "by partition: concave: 0.530 (paper 0.530, 8 rows)" in out
+    # the paper's partitions differ by less than its rows do: uniform 0.619, concave 0.530
+    assert "Kruskal-Wallis over the row means p 0.37 (paper's rows: p 0.37)" in out
+    assert "partition uniform - concave (mean of its rows): +8.9 [+8.9, +8.9] points" in out
     # the seeds of a row differ by 1 success: far less than the rows do
     assert "seed-to-seed SD within a row 0.5 points" in out
 
@@ -85,6 +88,8 @@ def test_compare_on_one_seed_per_row_says_what_it_cannot_tell(tmp_path):
     assert "UD1 - NC: +2.0 (one seed)" in r.stdout  # the best manual row
     assert "rows: 5 of 27 (and 1 more: GS);" in r.stdout and "| GS | 0.525 | — |" in r.stdout
     assert "GS - NC: +2.5 (one seed)" in r.stdout  # dlmkit's own curricula against NC
+    # every manual row is of the uniform partition, and two stage-length groups hold one row
+    assert "partition uniform - convex" not in r.stdout and "Kruskal" not in r.stdout
 
 
 @pytest.fixture

@@ -18,6 +18,7 @@ from dlmkit.curriculum.presets import LENGTH_CODES, PARTITION_CODES
 from dlmkit.experiments.report import PAPER_TABLE4, mean_interval
 
 MANUAL = [n for n in PAPER_TABLE4 if n not in ("NC", "PP1", "PP2")]
+PARTITION_ORDER = ("uniform", "convex", "concave")  # the paper's, best first
 
 #: Ways to group the manual curricula (name = partition + lengths, e.g. CVI2).
 GROUPINGS = {
@@ -37,7 +38,18 @@ def paired(rows: dict[str, dict], a: str, b: str) -> str:
     """a − b in points over the seeds both rows hold, with its t 95 % interval."""
     if a not in rows or b not in rows:
         return "n/a (a row is missing)"
-    ra, rb = per_seed(rows[a]), per_seed(rows[b])
+    return difference(per_seed(rows[a]), per_seed(rows[b]))
+
+
+def group_rates(rows: dict[str, dict], members: list[str]) -> dict[int, float]:
+    """Seed -> mean test success rate of a group of rows, over the seeds that every one holds."""
+    each = [per_seed(rows[n]) for n in members]
+    common = set.intersection(*(set(r) for r in each))
+    return {s: float(np.mean([r[s] for r in each])) for s in sorted(common)}
+
+
+def difference(ra: dict[int, float], rb: dict[int, float]) -> str:
+    """Seed-paired ra − rb in points, with its t 95 % interval."""
     common = sorted(set(ra) & set(rb))
     d = [100 * (ra[s] - rb[s]) for s in common]
     if len(d) < 2:
@@ -137,12 +149,20 @@ def main() -> None:
                 f"{rows[few]['mean_rate']:.3f}"
             )
         for key, group in GROUPINGS.items():
-            parts = []
+            parts, means, paper_means = [], [], []
             for g in sorted({group(n) for n in manual}, key=str):
                 members = [n for n in manual if group(n) == g]
-                ours_g = np.mean([rows[n]["mean_rate"] for n in members])
-                paper_g = np.mean([paper[n] for n in members])
-                parts.append(f"{g}: {ours_g:.3f} (paper {paper_g:.3f}, {_count(members, 'row')})")
+                means.append([rows[n]["mean_rate"] for n in members])
+                paper_means.append([paper[n] for n in members])
+                parts.append(
+                    f"{g}: {np.mean(means[-1]):.3f} (paper {np.mean(paper_means[-1]):.3f}, "
+                    f"{_count(members, 'row')})"
+                )
+            if len(means) > 1 and all(len(m) > 1 for m in means):  # rows are the replicates
+                parts[-1] += (
+                    f"; Kruskal-Wallis over the row means p {_p(stats.kruskal(*means)[1])} "
+                    f"(paper's rows: p {_p(stats.kruskal(*paper_means)[1])})"
+                )
             print(f"by {key}: " + "; ".join(parts))
         print()
 
@@ -153,6 +173,12 @@ def main() -> None:
     for a, b in pairs:
         if a is not None:
             print(f"  {a} - {b}: {paired(rows, a, b)}")
+    partition = GROUPINGS["partition"]
+    by_partition = {g: [n for n in manual if partition(n) == g] for g in PARTITION_ORDER}
+    for a, b in (("uniform", "convex"), ("uniform", "concave"), ("convex", "concave")):
+        if by_partition[a] and by_partition[b]:
+            ra, rb = group_rates(rows, by_partition[a]), group_rates(rows, by_partition[b])
+            print(f"  partition {a} - {b} (mean of its rows): {difference(ra, rb)}")
 
     if args.starts:
         print()
@@ -199,6 +225,10 @@ def by_start(folder: Path) -> None:
         f"{np.median(clearance[~hard]):.2f}; median Euclidean ratio {np.median(ratio[hard]):.2f} "
         f"and {np.median(ratio[~hard]):.2f}"
     )
+
+
+def _p(p: float) -> str:
+    return f"{p:.3f}" if p < 0.01 else f"{p:.2f}"
 
 
 def _count(things, noun: str) -> str:
