@@ -200,7 +200,8 @@ def by_start(folder: Path) -> None:
             runs.setdefault(r["preset"], []).append(np.array([c == "1" for c in r["outcomes"]]))
     far = ratio >= 0.5
     print(f"success by start (Euclidean ratio < 0.5: {(~far).sum()} starts, >= 0.5: {far.sum()}):")
-    groups = {n: [n] for n in PAPER_TABLE4 if n in runs}  # every row, then the groupings
+    rows = [n for n in PAPER_TABLE4 if n in runs] + [n for n in runs if n not in PAPER_TABLE4]
+    groups = {n: [n] for n in rows}  # every row, the paper's first, then the groupings
     for key, group in GROUPINGS.items():
         for n in runs:
             if n in MANUAL:
