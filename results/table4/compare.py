@@ -134,8 +134,10 @@ def main() -> None:
             f"row means span {100 * spread:.1f} points, {sd} (paper's rows span "
             f"{100 * (max(y) - min(y)):.1f} points)"
         )
-        steps = {
-            n: np.mean(r["train_env_steps"]) for n, r in rows.items() if r.get("train_env_steps")
+        steps = {  # the table's rows, not the controls of --extra
+            n: np.mean(r["train_env_steps"])
+            for n, r in rows.items()
+            if r.get("train_env_steps") and n not in extra
         }
         if len(steps) >= 3:
             names = [n for n in rows if n in steps]
