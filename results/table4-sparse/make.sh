@@ -17,27 +17,27 @@ NC2000=$RUNS-nc2000
 HERE=results/table4-sparse
 T4=results/table4
 
-python results/records.py "$HERE"/runs "$RUNS" > /dev/null
-# shellcheck disable=SC2046
-OMP_NUM_THREADS=1 dlmkit table4 --presets ALL GS LRN REV PP1A --seeds 0 1 2 --setting tuned \
-    --reward sparse --observation geodesic --no-progress --out "$RUNS" ${COLLECT:+--collect} \
-    > /dev/null
-python results/records.py "$RUNS" "$HERE"/runs
-if [ -z "${FORCE:-}" ] && [ -e "$HERE"/table.json ]; then
-    python $T4/may_replace.py "$HERE"/table.json "$RUNS"/table.json
-fi
+# sweep FOLDER SHIPPED ARGS...: dlmkit table4 ARGS into FOLDER, started from the run records in
+# SHIPPED/runs and shipping there what it finishes; SHIPPED/table.json is kept unless the new
+# table holds every row and seed it does (or FORCE=1)
+sweep() {
+    local runs=$1 shipped=$2
+    shift 2
+    python results/records.py "$shipped"/runs "$runs" > /dev/null
+    OMP_NUM_THREADS=1 dlmkit table4 "$@" --setting tuned --reward sparse --observation geodesic \
+        --no-progress --out "$runs" ${COLLECT:+--collect} > /dev/null
+    python results/records.py "$runs" "$shipped"/runs
+    if [ -z "${FORCE:-}" ] && [ -e "$shipped"/table.json ]; then
+        python $T4/may_replace.py "$shipped"/table.json "$runs"/table.json
+    fi
+}
+
+sweep "$RUNS" "$HERE" --presets ALL GS LRN REV PP1A --seeds 0 1 2
 cp "$RUNS"/{table.md,table.csv,table.json,table.png,curves.png,sittings.jsonl} "$HERE"/
 python $T4/export_starts.py "$RUNS" --out "$HERE"
 python $T4/training.py "$RUNS" > "$HERE"/training.md
 
-python results/records.py "$HERE"/nc2000/runs "$NC2000" > /dev/null
-OMP_NUM_THREADS=1 dlmkit table4 --presets NC --episodes 2000 --seeds 0 1 2 --setting tuned \
-    --reward sparse --observation geodesic --no-progress --out "$NC2000" ${COLLECT:+--collect} \
-    > /dev/null
-python results/records.py "$NC2000" "$HERE"/nc2000/runs
-if [ -z "${FORCE:-}" ] && [ -e "$HERE"/nc2000/table.json ]; then
-    python $T4/may_replace.py "$HERE"/nc2000/table.json "$NC2000"/table.json
-fi
+sweep "$NC2000" "$HERE"/nc2000 --presets NC --episodes 2000 --seeds 0 1 2
 cp "$NC2000"/{table.md,table.json,sittings.jsonl} "$HERE"/nc2000/
 python $T4/compare.py "$HERE"/table.json --starts "$HERE" --extra NC2000="$HERE"/nc2000/table.json \
     > "$HERE"/compare.txt

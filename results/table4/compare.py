@@ -8,6 +8,7 @@ noise, and paired differences seed by seed.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 from pathlib import Path
 
@@ -177,7 +178,7 @@ def main() -> None:
             print(f"  {a} - {b}: {paired(rows, a, b)}")
     partition = GROUPINGS["partition"]
     by_partition = {g: [n for n in manual if partition(n) == g] for g in PARTITION_ORDER}
-    for a, b in (("uniform", "convex"), ("uniform", "concave"), ("convex", "concave")):
+    for a, b in itertools.combinations(PARTITION_ORDER, 2):  # the better one first
         if by_partition[a] and by_partition[b]:
             ra, rb = group_rates(rows, by_partition[a]), group_rates(rows, by_partition[b])
             print(f"  partition {a} - {b} (mean of its rows): {difference(ra, rb)}")
