@@ -119,14 +119,14 @@ def main() -> None:
         tau, p_tau = stats.kendalltau(x, y)
         print(
             f"ordering of the manual curricula against the paper's: Spearman rho {rho:+.2f} "
-            f"(p {p_rho:.2f}), Kendall tau {tau:+.2f} (p {p_tau:.2f})"
+            f"(p {_p(p_rho)}), Kendall tau {tau:+.2f} (p {_p(p_tau)})"
         )
         groups = [list(per_seed(rows[n]).values()) for n in manual]
         spread = np.ptp(x)
         if any(len(g) > 1 for g in groups):
             f, p_f = stats.f_oneway(*groups)
             within = np.sqrt(np.mean([np.var(g, ddof=1) for g in groups if len(g) > 1]))
-            anova = f"F {f:.2f}, p {p_f:.2f}"
+            anova = f"F {f:.2f}, p {_p(p_f)}"
             sd = f"seed-to-seed SD within a row {100 * within:.1f} points"
         else:
             anova, sd = "n/a (one seed per row)", "no seed-to-seed SD (one seed per row)"
@@ -148,7 +148,7 @@ def main() -> None:
             few = min(names, key=steps.get)
             print(
                 f"training env steps against test success over {len(names)} rows: Spearman rho "
-                f"{rho_s:+.2f} (p {p_s:.2f}); fewest: {few} {steps[few]:.0f} steps, "
+                f"{rho_s:+.2f} (p {_p(p_s)}); fewest: {few} {steps[few]:.0f} steps, "
                 f"{rows[few]['mean_rate']:.3f}"
             )
         for key, group in GROUPINGS.items():
