@@ -178,7 +178,7 @@ def main() -> None:
             print(f"  {a} - {b}: {paired(rows, a, b)}")
     partition = GROUPINGS["partition"]
     by_partition = {g: [n for n in manual if partition(n) == g] for g in PARTITION_ORDER}
-    for a, b in itertools.combinations(PARTITION_ORDER, 2):  # the better one first
+    for a, b in itertools.combinations(PARTITION_ORDER, 2):  # the paper's better one first
         if by_partition[a] and by_partition[b]:
             ra, rb = group_rates(rows, by_partition[a]), group_rates(rows, by_partition[b])
             print(f"  partition {a} - {b} (mean of its rows): {difference(ra, rb)}")
